@@ -1,0 +1,1 @@
+sh_library(NAME datasets DIR ${CMAKE_CURRENT_SOURCE_DIR}/beat2 DEPS sh::core sh::motion sh::io)

@@ -1,0 +1,25 @@
+# Test helpers: where the shared data is, temporary folders, running tools.
+add_library(sh_testing STATIC testing/testing.cpp)
+add_library(sh::testing ALIAS sh_testing)
+target_include_directories(sh_testing PUBLIC testing/include)
+target_link_libraries(sh_testing PUBLIC GTest::gtest sh::core)
+
+sh_test(NAME core DIR ${CMAKE_CURRENT_SOURCE_DIR}/core DEPS sh::core)
+sh_test(NAME motion DIR ${CMAKE_CURRENT_SOURCE_DIR}/motion DEPS sh::motion)
+sh_test(NAME io DIR ${CMAKE_CURRENT_SOURCE_DIR}/io DEPS sh::io)
+sh_test(NAME body DIR ${CMAKE_CURRENT_SOURCE_DIR}/body DEPS sh::body)
+sh_test(NAME datasets DIR ${CMAKE_CURRENT_SOURCE_DIR}/datasets DEPS sh::datasets sh::body)
+# The tools, run as a user runs them (exit codes, messages, reports, nothing half-written).
+sh_test(NAME tools DIR ${CMAKE_CURRENT_SOURCE_DIR}/tools DEPS sh::io sh::datasets)
+if(TARGET test_tools)
+  foreach(_tool socialhumanoid socialhumanoid-data socialhumanoid-motion socialhumanoid-doctor socialhumanoid-demo)
+    if(TARGET ${_tool})
+      add_dependencies(test_tools ${_tool})
+    endif()
+  endforeach()
+endif()
+
+# libtorch itself: the one test that includes torch/torch.h for now (slow to compile).
+find_package(Torch REQUIRED)
+sh_test(NAME torch DIR ${CMAKE_CURRENT_SOURCE_DIR}/torch DEPS sh::core ${TORCH_LIBRARIES})
+target_compile_options(test_torch PRIVATE ${TORCH_CXX_FLAGS})

@@ -1,0 +1,34 @@
+// Helpers shared by the tests.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace sh::testing {
+
+// $SH_SHARED_DIR/data/<relative>, or empty if that file does not exist.
+std::filesystem::path shared_data(const std::string& relative);
+
+// Skips the current test (GTEST_SKIP) with a message naming the missing shared file.
+#define SH_REQUIRE_SHARED(var, relative)                                                  \
+  const std::filesystem::path var = ::sh::testing::shared_data(relative);                 \
+  if (var.empty()) {                                                                      \
+    GTEST_SKIP() << "needs ../shared/data/" << (relative) << " (shared data folder absent)"; \
+  }
+
+// A fresh empty folder for this test, removed at the end of the test program.
+std::filesystem::path temp_dir(const std::string& name);
+
+struct CommandResult {
+  int exit_code = -1;
+  std::string out;  // stdout
+  std::string err;  // stderr
+};
+// Runs build/bin/<tool> with arguments (no shell), capturing output.
+CommandResult run_tool(const std::string& tool, const std::vector<std::string>& args);
+
+// Files in a folder (recursively), for "nothing was written" checks.
+std::vector<std::filesystem::path> list_files(const std::filesystem::path& dir);
+
+}  // namespace sh::testing

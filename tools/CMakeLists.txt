@@ -1,0 +1,7 @@
+# One thin executable per job; `socialhumanoid <job>` runs `socialhumanoid-<job>`.
+add_executable(socialhumanoid socialhumanoid/main.cpp)
+
+sh_tool(JOB data SOURCES data/main.cpp DEPS sh::datasets sh::io sh::core CLI11::CLI11)
+sh_tool(JOB motion SOURCES motion/main.cpp DEPS sh::datasets sh::body sh::io sh::motion sh::core CLI11::CLI11)
+sh_tool(JOB doctor SOURCES doctor/main.cpp DEPS sh::core CLI11::CLI11)
+sh_tool(JOB demo SOURCES demo/main.cpp DEPS sh::datasets sh::body sh::io sh::motion sh::core CLI11::CLI11)

@@ -1,0 +1,103 @@
+// The front door: `socialhumanoid <job> [args...]` runs the executable `socialhumanoid-<job>`
+// found beside this one (then on PATH), git style, so every job is an independent program.
+#include <limits.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <map>
+#include <string>
+#include <vector>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr const char* kPrefix = "socialhumanoid-";
+
+// One line per job for --help; jobs found on disk but not listed here are shown too.
+const std::map<std::string, std::string>& job_summaries() {
+  static const std::map<std::string, std::string> summaries = {
+      {"data", "validate and list dataset folders (BEAT2 layout or flat): data check DIR"},
+      {"motion", "motion files: FK to joint positions, 333-d encode/decode, frame-rate resampling"},
+      {"doctor", "check this machine: BLAS, threads, packages, shared data"},
+      {"demo", "the main job end to end on the built-in defaults"},
+  };
+  return summaries;
+}
+
+fs::path self_dir() {
+  char buf[PATH_MAX];
+  const ssize_t n = readlink("/proc/self/exe", buf, sizeof buf - 1);
+  if (n <= 0) return {};
+  buf[n] = '\0';
+  return fs::path(buf).parent_path();
+}
+
+std::vector<std::string> installed_jobs(const fs::path& dir) {
+  std::vector<std::string> jobs;
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind(kPrefix, 0) == 0 && access(entry.path().c_str(), X_OK) == 0) {
+      jobs.push_back(name.substr(std::strlen(kPrefix)));
+    }
+  }
+  std::sort(jobs.begin(), jobs.end());
+  return jobs;
+}
+
+void print_help(const fs::path& dir) {
+  std::printf(
+      "SocialHumanoid: speech + emotion -> full-body motion -> Unitree G1.\n\n"
+      "usage: socialhumanoid <job> [args...]    (each job has --help)\n\n"
+      "jobs:\n");
+  for (const auto& job : installed_jobs(dir)) {
+    const auto it = job_summaries().find(job);
+    std::printf("  %-14s %s\n", job.c_str(), it != job_summaries().end() ? it->second.c_str() : "");
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const fs::path dir = self_dir();
+  if (argc < 2 || std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0 ||
+      std::strcmp(argv[1], "help") == 0) {
+    print_help(dir);
+    return argc < 2 ? 2 : 0;
+  }
+  if (std::strcmp(argv[1], "--version") == 0) {
+    std::printf("socialhumanoid 0.1.0\n");
+    return 0;
+  }
+  const std::string job = argv[1];
+  if (job.empty() || job[0] == '-' || job.find('/') != std::string::npos) {
+    std::fprintf(stderr, "socialhumanoid: error: '%s' is not a job (see socialhumanoid --help)\n",
+                 job.c_str());
+    return 2;
+  }
+  const std::string exe_name = kPrefix + job;
+  std::vector<char*> args;
+  args.push_back(const_cast<char*>(exe_name.c_str()));
+  for (int i = 2; i < argc; ++i) args.push_back(argv[i]);
+  args.push_back(nullptr);
+
+  const fs::path beside = dir / exe_name;
+  if (!dir.empty() && access(beside.c_str(), X_OK) == 0) {
+    execv(beside.c_str(), args.data());
+  } else {
+    execvp(exe_name.c_str(), args.data());
+  }
+  if (errno == ENOENT) {
+    std::fprintf(stderr, "socialhumanoid: error: unknown job '%s' (no %s); see socialhumanoid --help\n",
+                 job.c_str(), exe_name.c_str());
+  } else {
+    std::fprintf(stderr, "socialhumanoid: error: cannot run %s: %s\n", exe_name.c_str(),
+                 std::strerror(errno));
+  }
+  return 127;
+}
