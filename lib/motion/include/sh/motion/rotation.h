@@ -6,6 +6,8 @@
 // (Taylor terms) and near pi (the axis is taken from the symmetric part of R).
 #pragma once
 
+#include <type_traits>
+
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
@@ -32,5 +34,25 @@ RowMatrixXd axis_angle_to_quat(const RowMatrixXd& aa);
 RowMatrixXd quat_to_axis_angle(const RowMatrixXd& q);
 RowMatrixXd axis_angle_to_matrix(const RowMatrixXd& aa);
 RowMatrixXd sixd_to_matrix(const RowMatrixXd& d6);
+
+// A fixed-size expression (0.5 * aa, m.block<1, 3>(r, c), ...) converts to both the single
+// and the batched argument types, which C++ calls ambiguous; these route it to the single
+// form. Dynamic-size blocks stay ambiguous on purpose: say which one you mean.
+template <typename D, typename = std::enable_if_t<D::SizeAtCompileTime == 3>>
+Eigen::Matrix3d axis_angle_to_matrix(const Eigen::MatrixBase<D>& aa) {
+  return axis_angle_to_matrix(Eigen::Vector3d(aa));
+}
+template <typename D, typename = std::enable_if_t<D::SizeAtCompileTime == 3>>
+Quat axis_angle_to_quat(const Eigen::MatrixBase<D>& aa) {
+  return axis_angle_to_quat(Eigen::Vector3d(aa));
+}
+template <typename D, typename = std::enable_if_t<D::SizeAtCompileTime == 4>>
+Eigen::Vector3d quat_to_axis_angle(const Eigen::MatrixBase<D>& q) {
+  return quat_to_axis_angle(Quat(q));
+}
+template <typename D, typename = std::enable_if_t<D::SizeAtCompileTime == 6>>
+Eigen::Matrix3d sixd_to_matrix(const Eigen::MatrixBase<D>& d) {
+  return sixd_to_matrix(Vector6d(d));
+}
 
 }  // namespace sh::motion
