@@ -72,7 +72,7 @@ NpzFile read_npz(const std::filesystem::path& path);
 void write_npz(const std::filesystem::path& path, const NpzMembers& members, bool compressed = true);
 
 // Checks that an array has the given shape; -1 in `shape` matches any extent.
-// Throws sh::Error "<where>: array 'key' has shape (a, b), expected (T, 165)".
+// Throws sh::Error "<where>: array 'key' has shape (a, b), expected (any, 165)".
 void require_shape(const NpyArray& array, const std::vector<int64_t>& shape,
                    const std::string& where, const std::string& key);
 

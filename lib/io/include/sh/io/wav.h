@@ -2,7 +2,9 @@
 //
 // read_wav accepts WAV (RIFF, RF64, WAVE_FORMAT_EXTENSIBLE) with any sample format libsndfile
 // decodes (int16, int24, int32, float32, float64) at any rate, and mixes channels to mono.
-// Anything else - an MP3 or FLAC renamed .wav, a truncated header - is an sh::Error.
+// Anything else - an MP3 or FLAC renamed .wav, a truncated header - is an sh::Error. A data
+// chunk cut short (an interrupted copy) reads as the samples that are present, as libsndfile
+// and most tools read it.
 #pragma once
 
 #include <filesystem>
@@ -33,7 +35,9 @@ Audio read_wav(const std::filesystem::path& path);
 void write_wav(const std::filesystem::path& path, const Audio& audio,
                WavEncoding encoding = WavEncoding::kPcm16);
 
-// soxr, high quality. Returns the input unchanged if the rates match.
+// soxr, high quality. Returns the input unchanged if the rates match. The output has
+// ceil(n * dst_rate / src_rate) samples (librosa's length), aligned with the input (soxr
+// removes its filter delay). std::invalid_argument for a rate <= 0.
 Audio resample(const Audio& audio, int dst_rate);
 // read_wav, then resample to 16 kHz mono: the toolkit's audio convention.
 Audio read_wav_16k(const std::filesystem::path& path);
