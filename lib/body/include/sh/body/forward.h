@@ -24,13 +24,15 @@ struct BodyState {
   RowMatrixXd vertices;                                     // V x 3 after skinning, if asked
 };
 
-// betas/expressions may be shorter than the model's (the rest are zero) or empty.
+// betas/expressions may be shorter than the model's (the rest are zero) or empty; values past
+// the model's count are ignored (e.g. BEAT2's 300 betas on the 2-beta stand-in).
 // pose: 165 axis-angle values. Fills rest_joints, joints, global_rot, global.
 void forward_kinematics(const BodyModel& model, const Eigen::VectorXd& betas,
                         const Eigen::VectorXd& pose, const Eigen::Vector3d& trans,
                         BodyState* state);
 
-// FK then skinning (needs a mesh). Fills vertices too.
+// FK then skinning (needs a mesh). Fills vertices too. Unlike forward_kinematics, the joints
+// here include the expressions' (small) effect through J_regressor, as the SMPL-X layer has it.
 void skin(const BodyModel& model, const Eigen::VectorXd& betas, const Eigen::VectorXd& expressions,
           const Eigen::VectorXd& pose, const Eigen::Vector3d& trans, BodyState* state);
 

@@ -31,7 +31,8 @@ struct BodyModel {
   // Blend shapes, flattened as rows of (vertex, xyz): 3V x K.
   Eigen::MatrixXd shapedirs;  // 3V x num_betas
   Eigen::MatrixXd exprdirs;   // 3V x num_expressions
-  Eigen::MatrixXd posedirs;   // 3V x 486 (54 joints x 9, pose feature vec(R_j - I) for j >= 1)
+  Eigen::MatrixXd posedirs;   // 3V x 486 (54 joints x 9, pose feature vec(R_j - I) for j >= 1),
+                              // or 3V x 0: no pose blend shapes
   Eigen::SparseMatrix<double, Eigen::RowMajor> j_regressor;  // 55 x V
   Eigen::SparseMatrix<double, Eigen::RowMajor> weights;      // V x 55 skinning weights
 
@@ -67,7 +68,9 @@ BodyModel load_smplx(const std::filesystem::path& path, const SmplxOptions& opti
 // mapped to SMPL-X joints, about 1.67 m tall, with a procedural capsule mesh, smooth skinning
 // weights, a joint regressor that reproduces the rest joints exactly, and two shape directions
 // (beta 0: height, about +0.1 m per unit as GMR's 1.66 + 0.1 * beta0 heuristic; beta 1: girth).
-// No pose blend shapes (posedirs is zero).
+// Placed so its soles are 1.30 m below the model origin: BEAT2 root translations then stand it
+// on y = 0 as they do SMPL-X. No pose blend shapes (posedirs has 0 columns: a zero 3V x 486
+// block would cost memory and time for nothing), no expressions, no mean hand (all zero).
 const BodyModel& standin_body();
 
 // A body model from the user's file if `path` is non-empty, the stand-in otherwise.
