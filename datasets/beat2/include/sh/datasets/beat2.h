@@ -9,6 +9,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -47,7 +48,7 @@ struct ClipEntry {
 struct Beat2Folder {
   std::filesystem::path root;
   bool layout_beat2 = false;  // true: smplxflame_30/ wave16k/; false: flat folder
-  std::vector<ClipEntry> clips;  // sorted by id
+  std::vector<ClipEntry> clips;  // sorted by id, numbers in numeric order (1_1 < 9_9 < 10_10)
   std::filesystem::path split_csv;  // train_test_split.csv if found, else empty
   std::vector<std::string> listed_without_files;  // csv ids with no npz, wav or TextGrid
 };
@@ -71,11 +72,23 @@ void write_beat2_npz(const std::filesystem::path& path, const motion::Clip& clip
 // Validates a folder: every npz and wav read; durations, rates, labels, motion/audio length
 // mismatches; every problem found (never stops at the first). The JSON report has
 // "clips" (per clip), "summary" {"motion_clips", "motion_frames", "motion_seconds", "fps",
-// "wavs", "wav_seconds", "sample_rates", "emotions", "speakers", "splits"} and "problems".
+// "wavs", "wav_seconds", "sample_rates", "emotions", "speakers", "splits", ...}, "problems"
+// (each {"file", "problem", "id"}) and "notes" (facts worth knowing that do not make the folder
+// unusable, e.g. audio without motion).
+//
+// Problems: an npz or wav that does not read or is invalid, motion not at 30 fps, audio not
+// 16 kHz mono, motion without audio, a stem that is not S_name_T_a_b, motion and audio (or
+// TextGrid and audio) lengths differing by more than kMaxMismatchS, csv ids with no files, an
+// unreadable TextGrid, a folder with no clips. Notes: audio or a TextGrid without motion (a
+// speech-only input is still usable to drive the generator), clips missing from the csv, a
+// BEAT2-layout folder without a csv. Only a missing folder or a malformed csv throws.
+inline constexpr double kMaxMismatchS = 1.0;
 struct CheckResult {
   nlohmann::json report;
   int problems = 0;
 };
-CheckResult check_beat2_folder(const std::filesystem::path& dir);
+// progress(done, total) is called after each clip when given.
+CheckResult check_beat2_folder(const std::filesystem::path& dir,
+                               const std::function<void(int, int)>& progress = {});
 
 }  // namespace sh::datasets
