@@ -2,3 +2,7 @@
 add_executable(bench_motion motion_bench.cpp)
 target_link_libraries(bench_motion PRIVATE sh::motion sh::body benchmark::benchmark)
 set_target_properties(bench_motion PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/benchmarks")
+
+add_executable(bench_audio audio_bench.cpp)
+target_link_libraries(bench_audio PRIVATE sh::audio benchmark::benchmark)
+set_target_properties(bench_audio PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/benchmarks")

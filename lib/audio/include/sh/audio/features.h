@@ -1,0 +1,62 @@
+// Audio features for the generator: one row per 30 fps motion frame, with no drift.
+//
+// Motion frame k owns the samples [round(k sr/fps), round((k+1) sr/fps)) (round half up),
+// computed per frame from integers, so frames tile the audio exactly and frame 18 000 of a
+// 10-minute clip starts on the sample it should - not a fixed 533-sample step, which drifts
+// 37 ms per minute at 16 kHz. A clip of N samples has floor(N fps / sr) whole frames.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "sh/audio/onset.h"
+
+namespace sh::audio {
+
+struct SampleSpan {
+  int64_t begin = 0;
+  int64_t end = 0;  // exclusive
+  int64_t size() const { return end - begin; }
+};
+
+// floor(num_samples * fps / sample_rate).
+int64_t motion_frame_count(int64_t num_samples, int sample_rate, int fps = 30);
+SampleSpan motion_frame_span(int64_t frame, int sample_rate, int fps = 30);
+// The frame whose span holds `sample` (sample >= 0).
+int64_t motion_frame_at_sample(int64_t sample, int sample_rate, int fps = 30);
+
+// GestureLSM's per-sample amplitude envelope: a[i] = max |y[i .. i+window-1]| (a forward running
+// maximum), the last window-1 values repeating a[N - window]; a clip shorter than the window gets
+// max |y| everywhere.
+std::vector<float> amplitude_envelope(const std::vector<float>& samples, int window = 1024);
+
+// Columns of FrameFeatures::values, in GestureLSM's channel order [amplitude, onset].
+enum FrameFeature : int { kAmplitude = 0, kOnset = 1 };
+inline constexpr int kNumFrameFeatures = 2;
+
+struct FrameFeatureOptions {
+  int fps = 30;
+  int64_t num_frames = -1;  // < 0: motion_frame_count(N); otherwise that many (e.g. the motion's T)
+  OnsetOptions onset;       // librosa defaults
+};
+
+// values(k, kAmplitude): peak |sample| inside frame k's span (no look-ahead, so a click raises
+//   exactly the frame that holds it).
+// values(k, kOnset): max of onset_strength (raw, not normalised: comparable across clips) over the
+//   envelope frames whose librosa time j*hop falls in the span - the same time convention as the
+//   BC metric, so its late bias (onset.h) is in the feature too. At 16 kHz / 30 fps / hop 512 every
+//   span holds one or two envelope frames; with settings where a span can hold none, the envelope
+//   frame nearest the span's middle is used.
+// Frames past the end of the audio (num_frames larger than the clip) are zero in both columns.
+struct FrameFeatures {
+  int sample_rate = 0;
+  int fps = 0;
+  Eigen::Matrix<float, Eigen::Dynamic, kNumFrameFeatures, Eigen::RowMajor> values;
+  int64_t num_frames() const { return values.rows(); }
+};
+FrameFeatures frame_features(const std::vector<float>& samples, int sample_rate,
+                             const FrameFeatureOptions& options = {});
+
+}  // namespace sh::audio
