@@ -32,6 +32,12 @@ endif()
 add_compile_options(-Wall -Wextra -Wpedantic -Wno-unused-parameter)
 if(SH_NATIVE)
   add_compile_options(-march=native)
+  # GCC 12 warns from inside its own AVX-512 intrinsics when it inlines Eigen's fixed-size
+  # kernels (gcc bug 105593 family): "__Y may be used uninitialized", "__m512d_u partly outside
+  # array bounds". They are in <avx512fintrin.h>, not in our code, and drown real warnings.
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU" AND CMAKE_CXX_COMPILER_VERSION VERSION_LESS 13)
+    add_compile_options(-Wno-maybe-uninitialized -Wno-array-bounds)
+  endif()
 endif()
 
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bin")
@@ -51,6 +57,7 @@ find_package(ZLIB REQUIRED)
 pkg_check_modules(LIBZIP REQUIRED IMPORTED_TARGET libzip)
 pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
 pkg_check_modules(SOXR REQUIRED IMPORTED_TARGET soxr)
+pkg_check_modules(FFTW REQUIRED IMPORTED_TARGET fftw3)
 find_package(OpenMP REQUIRED)
 
 include(cmake/SocialHumanoid.cmake)
@@ -67,6 +74,7 @@ endif()
 add_subdirectory(lib/core)
 add_subdirectory(lib/motion)
 add_subdirectory(lib/io)
+add_subdirectory(lib/audio)
 add_subdirectory(lib/body)
 add_subdirectory(datasets)
 add_subdirectory(tools)

@@ -9,15 +9,10 @@ sh_test(NAME motion DIR ${CMAKE_CURRENT_SOURCE_DIR}/motion DEPS sh::motion)
 sh_test(NAME io DIR ${CMAKE_CURRENT_SOURCE_DIR}/io DEPS sh::io)
 sh_test(NAME body DIR ${CMAKE_CURRENT_SOURCE_DIR}/body DEPS sh::body)
 sh_test(NAME datasets DIR ${CMAKE_CURRENT_SOURCE_DIR}/datasets DEPS sh::datasets sh::body)
+sh_test(NAME audio DIR ${CMAKE_CURRENT_SOURCE_DIR}/audio DEPS sh::audio sh::io)
 # The tools, run as a user runs them (exit codes, messages, reports, nothing half-written).
 sh_test(NAME tools DIR ${CMAKE_CURRENT_SOURCE_DIR}/tools DEPS sh::io sh::datasets)
-if(TARGET test_tools)
-  foreach(_tool socialhumanoid socialhumanoid-data socialhumanoid-motion socialhumanoid-doctor socialhumanoid-demo)
-    if(TARGET ${_tool})
-      add_dependencies(test_tools ${_tool})
-    endif()
-  endforeach()
-endif()
+add_dependencies(test_tools socialhumanoid socialhumanoid-data socialhumanoid-motion socialhumanoid-doctor socialhumanoid-demo)
 
 # libtorch itself: the one test that includes torch/torch.h for now (slow to compile).
 find_package(Torch REQUIRED)
