@@ -6,3 +6,11 @@ set_target_properties(bench_motion PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_
 add_executable(bench_audio audio_bench.cpp)
 target_link_libraries(bench_audio PRIVATE sh::audio benchmark::benchmark)
 set_target_properties(bench_audio PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bench")
+
+foreach(_b robot retarget)
+  if(TARGET sh_${_b} AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${_b}_bench.cpp")
+    add_executable(bench_${_b} ${_b}_bench.cpp)
+    target_link_libraries(bench_${_b} PRIVATE sh::${_b} sh::datasets sh::body benchmark::benchmark)
+    set_target_properties(bench_${_b} PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bench")
+  endif()
+endforeach()

@@ -10,6 +10,12 @@ sh_test(NAME io DIR ${CMAKE_CURRENT_SOURCE_DIR}/io DEPS sh::io)
 sh_test(NAME body DIR ${CMAKE_CURRENT_SOURCE_DIR}/body DEPS sh::body)
 sh_test(NAME datasets DIR ${CMAKE_CURRENT_SOURCE_DIR}/datasets DEPS sh::datasets sh::body)
 sh_test(NAME audio DIR ${CMAKE_CURRENT_SOURCE_DIR}/audio DEPS sh::audio sh::io)
+foreach(_t speech synthetic robot retarget)
+  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${_t}/CMakeLists.txt")
+    add_subdirectory(${_t})
+  endif()
+endforeach()
+
 # The tools, run as a user runs them (exit codes, messages, reports, nothing half-written).
 sh_test(NAME tools DIR ${CMAKE_CURRENT_SOURCE_DIR}/tools DEPS sh::io sh::datasets)
 add_dependencies(test_tools socialhumanoid socialhumanoid-data socialhumanoid-motion socialhumanoid-doctor socialhumanoid-demo)
