@@ -48,6 +48,12 @@ std::vector<double> sample_values(DType dtype, int64_t n) {
       case DType::kI8: v[i] = static_cast<double>(i) * 4.0e12 - 7.0; break;
       case DType::kBool: v[i] = static_cast<double>(i % 3 == 0); break;
       case DType::kU1: v[i] = static_cast<double>(i * 37 % 256); break;
+      case DType::kI1: v[i] = static_cast<double>(i * 37 % 256) - 128.0; break;
+      case DType::kI2: v[i] = static_cast<double>(i * 7919 % 65536) - 32768.0; break;
+      case DType::kU2: v[i] = static_cast<double>(i * 7919 % 65536); break;
+      // SMPL-X stores the kintree root as 2^32 - 1 in a <u4 array.
+      case DType::kU4: v[i] = i == 0 ? 4294967295.0 : static_cast<double>(i * 1000003); break;
+      case DType::kU8: v[i] = i == 0 ? 1.8446744073709550e19 : static_cast<double>(i) * 4.0e12; break;
       case DType::kUnicode: break;
     }
   }
@@ -55,7 +61,8 @@ std::vector<double> sample_values(DType dtype, int64_t n) {
 }
 
 TEST(IoNpy, RoundTripEveryDtypeAndShape) {
-  const std::vector<DType> dtypes{DType::kF4, DType::kF8, DType::kI4, DType::kI8, DType::kBool, DType::kU1};
+  const std::vector<DType> dtypes{DType::kF4, DType::kF8, DType::kI4, DType::kI8, DType::kBool, DType::kU1,
+                                  DType::kI1, DType::kI2, DType::kU2, DType::kU4, DType::kU8};
   const std::vector<std::vector<int64_t>> shapes{{}, {7}, {3, 4}, {2, 3, 5}, {0, 3}, {1, 1, 1, 2}};
   const auto dir = sh::testing::temp_dir("npy_round_trip");
   for (DType dtype : dtypes) {
@@ -246,7 +253,7 @@ TEST(IoNpy, BigEndianIsAClearError) {
 
 TEST(IoNpy, UnknownDtypeIsAnError) {
   const std::string data(64, '\0');
-  for (const std::string descr : {"<c16", "<i2", "<f2", "<u4", "|S5", "<M8[ns]", "", "<"}) {
+  for (const std::string descr : {"<c16", "<i16", "<f2", "<u3", "|S5", "<M8[ns]", "", "<"}) {
     EXPECT_SH_ERROR(
         parse_npy(handmade_npy("{'descr': '" + descr + "', 'fortran_order': False, 'shape': (2,), }", data), "d.npy"),
         "d.npy", "unknown dtype");
@@ -254,6 +261,22 @@ TEST(IoNpy, UnknownDtypeIsAnError) {
   EXPECT_SH_ERROR(parse_npy(handmade_npy("{'descr': [('a', '<f4'), ('b', '<i4')], 'fortran_order': False, "
                                          "'shape': (2,), }", data), "s.npy"),
                   "s.npy", "structured");
+}
+
+TEST(IoNpy, UnsignedAndSmallIntegersAreRead) {
+  // Headers as numpy writes them: np.array([4294967295, 0, 7], dtype='<u4') (the SMPL-X kintree
+  // root), np.array([-3, 5], dtype='<i2').
+  std::string u4(12, '\0');
+  for (int b = 0; b < 4; ++b) u4[b] = '\xff';
+  u4[8] = 7;
+  const NpyArray a = parse_npy(handmade_npy("{'descr': '<u4', 'fortran_order': False, 'shape': (3,), }", u4), "k.npy");
+  EXPECT_EQ(a.dtype, DType::kU4);
+  EXPECT_EQ(a.to_doubles(), (std::vector<double>{4294967295.0, 0.0, 7.0}));
+  const std::string i2{'\xfd', '\xff', '\x05', '\x00'};
+  const NpyArray b = parse_npy(handmade_npy("{'descr': '<i2', 'fortran_order': False, 'shape': (2,), }", i2), "s.npy");
+  EXPECT_EQ(b.to_doubles(), (std::vector<double>{-3.0, 5.0}));
+  EXPECT_THROW(make_array(std::vector<double>{-1.0}, {1}, DType::kU4), std::invalid_argument);
+  EXPECT_THROW(make_array(std::vector<double>{40000.0}, {1}, DType::kI2), std::invalid_argument);
 }
 
 TEST(IoNpy, ObjectArrayIsAnError) {

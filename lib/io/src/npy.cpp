@@ -23,6 +23,11 @@ int fixed_item_size(DType dtype) {
     case DType::kI8: return 8;
     case DType::kBool: return 1;
     case DType::kU1: return 1;
+    case DType::kI1: return 1;
+    case DType::kI2: return 2;
+    case DType::kU2: return 2;
+    case DType::kU4: return 4;
+    case DType::kU8: return 8;
     case DType::kUnicode: return 0;  // depends on the string length
   }
   return 0;
@@ -34,7 +39,7 @@ struct DecodedDescr {
 };
 
 DecodedDescr decode_descr(const std::string& descr, const std::string& where) {
-  const std::string supported = " (supported: <f4 <f8 <i4 <i8 |b1 |u1 <U)";
+  const std::string supported = " (supported: <f4 <f8 |i1 <i2 <i4 <i8 |u1 <u2 <u4 <u8 |b1 <U)";
   std::string body = descr;
   char order = '=';
   if (!body.empty() && (body[0] == '<' || body[0] == '>' || body[0] == '|' || body[0] == '=')) {
@@ -56,6 +61,11 @@ DecodedDescr decode_descr(const std::string& descr, const std::string& where) {
   else if (kind == 'i' && count == 8) out = {DType::kI8, 8};
   else if (kind == 'b' && count == 1) out = {DType::kBool, 1};
   else if (kind == 'u' && count == 1) out = {DType::kU1, 1};
+  else if (kind == 'i' && count == 1) out = {DType::kI1, 1};
+  else if (kind == 'i' && count == 2) out = {DType::kI2, 2};
+  else if (kind == 'u' && count == 2) out = {DType::kU2, 2};
+  else if (kind == 'u' && count == 4) out = {DType::kU4, 4};  // SMPL-X 'f', 'kintree_table'
+  else if (kind == 'u' && count == 8) out = {DType::kU8, 8};
   else if (kind == 'U') {
     // 4 bytes (one UTF-32 code unit) per character; the count fits easily (<= 9 digits).
     if (count > std::numeric_limits<int>::max() / 4) throw Error(where, "string dtype '" + descr + "' too long");
@@ -213,6 +223,18 @@ void store_value(uint8_t* p, DType dtype, double v) {
     case DType::kI8: store<int64_t>(p, static_cast<int64_t>(to_int(-9.2233720368547748e18, 9.2233720368547748e18))); break;
     case DType::kBool: *p = (v != 0.0) ? 1 : 0; break;
     case DType::kU1: *p = static_cast<uint8_t>(to_int(0.0, 255.0)); break;
+    case DType::kI1: store<int8_t>(p, static_cast<int8_t>(to_int(-128.0, 127.0))); break;
+    case DType::kI2: store<int16_t>(p, static_cast<int16_t>(to_int(-32768.0, 32767.0))); break;
+    case DType::kU2: store<uint16_t>(p, static_cast<uint16_t>(to_int(0.0, 65535.0))); break;
+    case DType::kU4: store<uint32_t>(p, static_cast<uint32_t>(to_int(0.0, 4294967295.0))); break;
+    case DType::kU8:
+      // llround is signed: values at or above 2^63 go through the unsigned conversion directly.
+      if (std::isfinite(v) && v >= 9.2233720368547758e18 && v < 1.8446744073709552e19) {
+        store<uint64_t>(p, static_cast<uint64_t>(v));
+      } else {
+        store<uint64_t>(p, static_cast<uint64_t>(to_int(0.0, 9.2233720368547748e18)));
+      }
+      break;
     case DType::kUnicode: throw std::invalid_argument("numeric value for a <U array (use make_string)");
   }
 }
@@ -227,6 +249,11 @@ const char* dtype_descr(DType dtype) {
     case DType::kI8: return "<i8";
     case DType::kBool: return "|b1";
     case DType::kU1: return "|u1";
+    case DType::kI1: return "|i1";
+    case DType::kI2: return "<i2";
+    case DType::kU2: return "<u2";
+    case DType::kU4: return "<u4";
+    case DType::kU8: return "<u8";
     case DType::kUnicode: return "<U";
   }
   return "?";
@@ -256,6 +283,11 @@ std::vector<double> NpyArray::to_doubles() const {
       case DType::kI8: out[i] = static_cast<double>(load<int64_t>(p)); break;
       case DType::kBool: out[i] = *p != 0 ? 1.0 : 0.0; break;
       case DType::kU1: out[i] = *p; break;
+      case DType::kI1: out[i] = load<int8_t>(p); break;
+      case DType::kI2: out[i] = load<int16_t>(p); break;
+      case DType::kU2: out[i] = load<uint16_t>(p); break;
+      case DType::kU4: out[i] = load<uint32_t>(p); break;
+      case DType::kU8: out[i] = static_cast<double>(load<uint64_t>(p)); break;
       case DType::kUnicode: break;
     }
   }

@@ -1,6 +1,7 @@
 // numpy .npy arrays and .npz archives (zip, stored or deflated members), read and written.
 //
-// Supported dtypes: <f4 <f8 <i4 <i8 |b1 |u1 and <U (unicode strings, read as UTF-8).
+// Supported dtypes: <f4 <f8, signed |i1 <i2 <i4 <i8, unsigned |u1 <u2 <u4 <u8, |b1 and <U
+// (unicode strings, read as UTF-8). <u8 values above 2^53 lose precision in to_doubles().
 // Fortran-order arrays are transposed to C order on read. Members holding pickled objects
 // ('|O') are skipped with a warning (SMPL-X files keep name->index dicts that way). Every
 // error is an sh::Error naming the file (and the member, as "file.npz[member]").
@@ -16,7 +17,7 @@
 
 namespace sh::io {
 
-enum class DType { kF4, kF8, kI4, kI8, kBool, kU1, kUnicode };
+enum class DType { kF4, kF8, kI4, kI8, kBool, kU1, kUnicode, kI1, kI2, kU2, kU4, kU8 };
 const char* dtype_descr(DType dtype);  // "<f4", ..., "<U" (length appended when written)
 
 struct NpyArray {
