@@ -7,7 +7,7 @@ add_executable(bench_audio audio_bench.cpp)
 target_link_libraries(bench_audio PRIVATE sh::audio benchmark::benchmark)
 set_target_properties(bench_audio PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bench")
 
-foreach(_b robot retarget)
+foreach(_b robot retarget nn)
   if(TARGET sh_${_b} AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${_b}_bench.cpp")
     add_executable(bench_${_b} ${_b}_bench.cpp)
     target_link_libraries(bench_${_b} PRIVATE sh::${_b} sh::datasets sh::body benchmark::benchmark)

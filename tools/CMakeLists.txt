@@ -8,3 +8,9 @@ sh_tool(JOB demo SOURCES demo/main.cpp DEPS sh::datasets sh::body sh::io sh::mot
 if(TARGET sh_retarget AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/retarget/main.cpp")
   sh_tool(JOB retarget SOURCES retarget/main.cpp DEPS sh::retarget sh::robot sh::datasets sh::body sh::io sh::motion sh::core CLI11::CLI11)
 endif()
+# Tools with their own CMakeLists.txt (those linking libtorch keep its flags to themselves).
+foreach(_job train-rvq rvq)
+  if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${_job}/CMakeLists.txt")
+    add_subdirectory(${_job})
+  endif()
+endforeach()
