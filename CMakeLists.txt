@@ -77,7 +77,7 @@ add_subdirectory(lib/io)
 add_subdirectory(lib/audio)
 add_subdirectory(lib/body)
 # Libraries still being written join the build when their folder has a CMakeLists.txt.
-foreach(_lib speech robot retarget nn)
+foreach(_lib speech robot retarget nn sim control)
   if(EXISTS "${CMAKE_SOURCE_DIR}/lib/${_lib}/CMakeLists.txt")
     add_subdirectory(lib/${_lib})
   endif()
