@@ -30,22 +30,7 @@ inline std::string read_bytes(const fs::path& path) {
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
-// Expects `statement` to throw sh::Error whose message contains every one of `parts`.
-#define EXPECT_SH_ERROR(statement, ...)                                                     \
-  do {                                                                                      \
-    bool thrown_ = false;                                                                   \
-    try {                                                                                   \
-      statement;                                                                            \
-    } catch (const ::sh::Error& e_) {                                                       \
-      thrown_ = true;                                                                       \
-      const std::string what_ = e_.what();                                                  \
-      for (const std::string& part_ : std::vector<std::string>{__VA_ARGS__}) {              \
-        EXPECT_NE(what_.find(part_), std::string::npos)                                     \
-            << "message \"" << what_ << "\" lacks \"" << part_ << "\"";                     \
-      }                                                                                     \
-    }                                                                                       \
-    EXPECT_TRUE(thrown_) << "expected sh::Error from " #statement;                          \
-  } while (0)
+// EXPECT_SH_ERROR comes from sh/testing/testing.h.
 
 // --- little-endian byte building ------------------------------------------------------------
 

@@ -1,6 +1,11 @@
 // Helpers shared by the tests.
 #pragma once
 
+#include <string>
+#include <vector>
+
+#include "sh/core/error.h"
+
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -32,3 +37,21 @@ CommandResult run_tool(const std::string& tool, const std::vector<std::string>& 
 std::vector<std::filesystem::path> list_files(const std::filesystem::path& dir);
 
 }  // namespace sh::testing
+
+// Expects `statement` to throw sh::Error whose message contains every one of `parts`.
+#define EXPECT_SH_ERROR(statement, ...)                                                     \
+  do {                                                                                      \
+    bool thrown_ = false;                                                                   \
+    try {                                                                                   \
+      statement;                                                                            \
+    } catch (const ::sh::Error& e_) {                                                       \
+      thrown_ = true;                                                                       \
+      const std::string what_ = e_.what();                                                  \
+      for (const std::string& part_ : std::vector<std::string>{__VA_ARGS__}) {              \
+        EXPECT_NE(what_.find(part_), std::string::npos)                                     \
+            << "message \"" << what_ << "\" lacks \"" << part_ << "\"";                     \
+      }                                                                                     \
+    }                                                                                       \
+    EXPECT_TRUE(thrown_) << "expected sh::Error from " #statement;                          \
+  } while (0)
+
