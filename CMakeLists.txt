@@ -59,6 +59,9 @@ pkg_check_modules(SNDFILE REQUIRED IMPORTED_TARGET sndfile)
 pkg_check_modules(SOXR REQUIRED IMPORTED_TARGET soxr)
 pkg_check_modules(FFTW REQUIRED IMPORTED_TARGET fftw3)
 find_package(OpenMP REQUIRED)
+# libtorch once, here: its imported targets are visible only below the folder that finds it, and
+# lib/nn, its tools and tests live in different folders. (Only the targets that link it pay.)
+find_package(Torch REQUIRED)
 
 include(cmake/SocialHumanoid.cmake)
 

@@ -11,6 +11,7 @@ sh_test(NAME body DIR ${CMAKE_CURRENT_SOURCE_DIR}/body DEPS sh::body)
 sh_test(NAME datasets DIR ${CMAKE_CURRENT_SOURCE_DIR}/datasets DEPS sh::datasets sh::body)
 sh_test(NAME audio DIR ${CMAKE_CURRENT_SOURCE_DIR}/audio DEPS sh::audio sh::io)
 sh_test(NAME eval DIR ${CMAKE_CURRENT_SOURCE_DIR}/eval DEPS sh::eval sh::datasets sh::body sh::io)
+add_dependencies(test_eval socialhumanoid-eval)
 foreach(_t speech synthetic robot retarget nn clips sim control)
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${_t}/CMakeLists.txt")
     add_subdirectory(${_t})
@@ -22,6 +23,5 @@ sh_test(NAME tools DIR ${CMAKE_CURRENT_SOURCE_DIR}/tools DEPS sh::io sh::dataset
 add_dependencies(test_tools socialhumanoid socialhumanoid-data socialhumanoid-motion socialhumanoid-doctor socialhumanoid-demo)
 
 # libtorch itself: the one test that includes torch/torch.h for now (slow to compile).
-find_package(Torch REQUIRED)
 sh_test(NAME torch DIR ${CMAKE_CURRENT_SOURCE_DIR}/torch DEPS sh::core ${TORCH_LIBRARIES})
 target_compile_options(test_torch PRIVATE ${TORCH_CXX_FLAGS})

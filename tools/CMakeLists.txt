@@ -9,7 +9,7 @@ if(TARGET sh_retarget AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/retarget/main.cpp"
   sh_tool(JOB retarget SOURCES retarget/main.cpp DEPS sh::retarget sh::robot sh::datasets sh::body sh::io sh::motion sh::core CLI11::CLI11)
 endif()
 # Tools with their own CMakeLists.txt (those linking libtorch keep its flags to themselves).
-foreach(_job train-rvq rvq)
+foreach(_job train-rvq rvq sim eval)
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${_job}/CMakeLists.txt")
     add_subdirectory(${_job})
   endif()

@@ -1,0 +1,60 @@
+// The paper's Table II protocol over folders: ground truth of one split of a BEAT2-layout corpus
+// against any number of prediction folders (files named as the ground-truth clips), giving per
+// method BC, L1 diversity and, with an emotion classifier, how often the motion is named with
+// the emotion it was asked for. FGD joins through features_for_fgd when an extractor is given.
+//
+// Joint positions follow the BEAT2 protocol: the body's FK with the ground-truth clip's betas,
+// the method's poses with their global orientation, no translation. BC uses the ground truth's
+// speech. A prediction shorter than the ground truth is scored over its own length; a missing
+// prediction is an sh::Error naming the folder and the first missing ids.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "sh/body/model.h"
+#include "sh/datasets/beat2.h"
+#include "sh/eval/beat_consistency.h"
+#include "sh/eval/emotion.h"
+
+namespace sh::eval {
+
+struct BenchmarkOptions {
+  std::string split = "test";
+  BeatOptions beat;  // reference_* flags reproduce the published code's bugs
+};
+
+struct MethodRow {
+  std::string name;
+  std::string nfe = "-";                 // from the folder's meta.json {"nfe": ...}, if any
+  int clips = 0;
+  double bc = 0.0;
+  double l1div = 0.0;
+  double emotion_match = -1.0;           // fraction in [0, 1]; -1 without a classifier
+  double fgd = -1.0;                     // raw FGD; -1 when not computed
+  nlohmann::json per_clip = nlohmann::json::array();
+};
+
+// The clips of `split` that have both motion and audio; sh::Error if there are none.
+std::vector<datasets::ClipEntry> split_clips(const datasets::Beat2Folder& folder, const std::string& split);
+
+// Ground truth scored like a method (the table's first row).
+MethodRow evaluate_ground_truth(const std::vector<datasets::ClipEntry>& truth, const body::BodyModel& body,
+                                const BenchmarkOptions& options, const EmotionClassifier* classifier);
+// One prediction folder (flat or BEAT2 layout) against the ground truth.
+MethodRow evaluate_predictions(const std::filesystem::path& folder, const std::vector<datasets::ClipEntry>& truth,
+                               const body::BodyModel& body, const BenchmarkOptions& options,
+                               const EmotionClassifier* classifier);
+
+// The emotion classifier trained on the corpus' `split` ground truth (e.g. "train").
+EmotionClassifier train_emotion_classifier(const datasets::Beat2Folder& folder, const std::string& split,
+                                           const body::BodyModel& body, const EmotionTrainOptions& options = {});
+
+// The table: "text" (aligned columns), "markdown" or "csv". FGD printed x10^-1 as the paper does.
+std::string format_table(const std::vector<MethodRow>& rows, const std::string& format);
+
+}  // namespace sh::eval

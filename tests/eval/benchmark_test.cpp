@@ -1,0 +1,110 @@
+// The Table II protocol over folders, in-process and through `socialhumanoid eval`: ground truth
+// scores as itself, a still body has no diversity and other beats, missing predictions and bad
+// folders are clear errors with nothing written.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+
+#include <nlohmann/json.hpp>
+
+#include "sh/body/model.h"
+#include "sh/datasets/beat2.h"
+#include "sh/eval/benchmark.h"
+#include "sh/testing/testing.h"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// ground truth: the real clip as the test split; predictions: a copy and a still (mean-pose) body.
+struct Folders {
+  fs::path data, copy, still;
+};
+
+Folders make_folders(const fs::path& npz, const fs::path& wav, const std::string& name) {
+  Folders f;
+  const fs::path root = sh::testing::temp_dir(name);
+  f.data = root / "data";
+  fs::create_directories(f.data / "smplxflame_30");
+  fs::create_directories(f.data / "wave16k");
+  fs::copy_file(npz, f.data / "smplxflame_30" / npz.filename());
+  fs::copy_file(wav, f.data / "wave16k" / wav.filename());
+  std::ofstream(f.data / "train_test_split.csv") << "id,type\n2_scott_0_1_1,test\n";
+  f.copy = root / "copy";
+  f.still = root / "still";
+  fs::create_directories(f.copy);
+  fs::create_directories(f.still);
+  fs::copy_file(npz, f.copy / npz.filename());
+  sh::motion::Clip c = sh::datasets::read_beat2_npz(npz);
+  const Eigen::RowVectorXd mean = c.poses.colwise().mean();
+  for (int t = 0; t < c.frames(); ++t) c.poses.row(t) = mean;
+  sh::datasets::write_beat2_npz(f.still / npz.filename(), c);
+  std::ofstream(f.still / "meta.json") << R"({"name": "Mean pose", "nfe": 1})";
+  return f;
+}
+
+}  // namespace
+
+TEST(EvalBenchmark, GroundTruthCopyAndStillBody) {
+  SH_REQUIRE_SHARED(npz, "beat2-sample/2_scott_0_1_1.npz");
+  SH_REQUIRE_SHARED(wav, "beat2-sample/2_scott_0_1_1.wav");
+  const Folders f = make_folders(npz, wav, "eval_benchmark");
+  const auto truth = sh::eval::split_clips(sh::datasets::scan_beat2(f.data), "test");
+  ASSERT_EQ(truth.size(), 1u);
+  const auto& body = sh::body::standin_body();
+  const sh::eval::BenchmarkOptions o;
+  const sh::eval::MethodRow gt = sh::eval::evaluate_ground_truth(truth, body, o, nullptr);
+  const sh::eval::MethodRow copy = sh::eval::evaluate_predictions(f.copy, truth, body, o, nullptr);
+  const sh::eval::MethodRow still = sh::eval::evaluate_predictions(f.still, truth, body, o, nullptr);
+  EXPECT_DOUBLE_EQ(copy.bc, gt.bc);
+  EXPECT_DOUBLE_EQ(copy.l1div, gt.l1div);
+  EXPECT_GT(gt.l1div, 1.0);
+  EXPECT_LT(still.l1div, 1e-9);
+  EXPECT_EQ(still.bc, 0.0);  // a body that never moves has no speed minima above the threshold
+  EXPECT_EQ(still.name, "Mean pose");
+  EXPECT_EQ(still.nfe, "1");
+  const std::string md = sh::eval::format_table({gt, copy, still}, "markdown");
+  EXPECT_NE(md.find("| Ground Truth"), std::string::npos);
+  EXPECT_NE(md.find("Mean pose"), std::string::npos);
+  const std::string csv = sh::eval::format_table({gt}, "csv");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')), "Method,FGD x10^-1,BC,Diversity,Emotion match,NFE,Clips");
+  EXPECT_THROW(sh::eval::format_table({gt}, "html"), std::invalid_argument);
+}
+
+TEST(EvalBenchmark, ToolPrintsTheTableAndFailsCleanly) {
+  SH_REQUIRE_SHARED(npz, "beat2-sample/2_scott_0_1_1.npz");
+  SH_REQUIRE_SHARED(wav, "beat2-sample/2_scott_0_1_1.wav");
+  const Folders f = make_folders(npz, wav, "eval_tool");
+  const fs::path report = f.data.parent_path() / "r.json";
+  auto r = sh::testing::run_tool("socialhumanoid-eval", {"--data", f.data.string(), "--pred", f.still.string(),
+                                                           "--no-emotion", "--report", report.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("Ground Truth"), std::string::npos);
+  EXPECT_NE(r.out.find("Mean pose"), std::string::npos);
+  std::ifstream in(report);
+  const nlohmann::json j = nlohmann::json::parse(in);
+  ASSERT_EQ(j["metrics"]["methods"].size(), 2u);
+  EXPECT_GT(j["metrics"]["methods"][0]["bc"].get<double>(), 0.3);
+
+  // A prediction folder that lacks the clip: error naming it, nothing written.
+  const fs::path empty = f.data.parent_path() / "empty";
+  fs::create_directories(empty);
+  const fs::path report2 = f.data.parent_path() / "r2.json";
+  r = sh::testing::run_tool("socialhumanoid-eval", {"--data", f.data.string(), "--pred", empty.string(), "--no-emotion",
+                                                    "--report", report2.string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("no prediction for 1 of 1 clips (2_scott_0_1_1)"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(report2));
+  // A split with no clips, a folder that does not exist, and the emotion classifier without a
+  // train split.
+  r = sh::testing::run_tool("socialhumanoid-eval", {"--data", f.data.string(), "--split", "val", "--no-emotion"});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("no clips of split 'val'"), std::string::npos) << r.err;
+  r = sh::testing::run_tool("socialhumanoid-eval", {"--data", "/nonexistent/corpus"});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("/nonexistent/corpus"), std::string::npos) << r.err;
+  r = sh::testing::run_tool("socialhumanoid-eval", {"--data", f.data.string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("no labelled clips of split 'train'"), std::string::npos) << r.err;
+}
