@@ -21,7 +21,12 @@ constexpr const char* kPrefix = "socialhumanoid-";
 // One line per job for --help; jobs found on disk but not listed here are shown too.
 const std::map<std::string, std::string>& job_summaries() {
   static const std::map<std::string, std::string> summaries = {
-      {"data", "validate and list dataset folders (BEAT2 layout or flat): data check DIR"},
+      {"data", "datasets: data check DIR (validate a BEAT2 or flat folder), data synth (the synthetic corpus)"},
+      {"eval", "the BEAT2 evaluation: BC, Diversity, emotion match of prediction folders (Table II)"},
+      {"retarget", "SMPL-X motion to Unitree G1 references (GMR-style IK, 50 Hz)"},
+      {"sim", "run G1 references in MuJoCo with the whole-body controller"},
+      {"train-rvq", "train the part-wise RVQ-VAE motion tokenizer (libtorch, CPU)"},
+      {"rvq", "encode motion to RVQ latents and codes, decode back, with a reconstruction report"},
       {"motion", "motion files: FK to joint positions, 333-d encode/decode, frame-rate resampling"},
       {"doctor", "check this machine: BLAS, threads, packages, shared data"},
       {"demo", "the main job end to end on the built-in defaults"},
