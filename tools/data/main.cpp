@@ -1,11 +1,16 @@
 // socialhumanoid-data: look at and prepare datasets.
 //
 //   socialhumanoid-data check DIR [--report r.json] [--json]
+//   socialhumanoid-data synth --out DIR [--minutes M] [--speakers S] [--seed N] [--profile tiny]
+//                             [--clip-seconds C] [--threads N] [--report r.json]
 //
 // `check` reads every npz, wav and TextGrid of a BEAT2 folder (BEAT2 layout or flat), prints a
 // table of the clips and every problem found, and writes the report with --report.
 // Exit codes: 0 no problems; 1 problems found (the report IS written, it lists them) or the
 // check could not run at all (missing folder, malformed csv: nothing is written); 2 usage error.
+//
+// `synth` generates the synthetic co-speech corpus (datasets/synthetic, docs/synthetic-corpus.md)
+// in the BEAT2 layout, then runs the same check on it; exit 1 if the check finds a problem.
 #include <cstdio>
 #include <memory>
 #include <string>
@@ -16,6 +21,7 @@
 #include "sh/core/report.h"
 #include "sh/core/tool.h"
 #include "sh/datasets/beat2.h"
+#include "sh/synthetic/corpus.h"
 
 namespace {
 
@@ -134,6 +140,72 @@ int run_check(const std::string& dir, const std::string& report_path, bool json_
   return 0;
 }
 
+struct SynthArgs {
+  std::string out, report;
+  double minutes = 0;
+  int speakers = 0;
+  uint64_t seed = 1;
+  std::string profile = "standard";
+  double clip_s = 0;
+  int threads = 2;
+};
+
+int run_synth(const SynthArgs& a) {
+  sh::Report report("data");
+  const sh::synthetic::ProfileDefaults pd = sh::synthetic::profile_defaults(a.profile);
+  sh::synthetic::CorpusOptions o;
+  o.out = a.out;
+  o.minutes = a.minutes > 0 ? a.minutes : pd.minutes;
+  o.speakers = a.speakers > 0 ? a.speakers : pd.speakers;
+  o.seed = a.seed;
+  o.profile = a.profile;
+  o.clip_s = a.clip_s;
+  o.threads = a.threads;
+  report.config()["command"] = "synth";
+  report.inputs()["profile"] = a.profile;
+
+  sh::synthetic::CorpusResult result;
+  {
+    sh::ScopedTimer timer(report, "synth");
+    std::unique_ptr<sh::Progress> bar;
+    result = sh::synthetic::generate_corpus(o, [&](int done, int total) {
+      if (!bar) bar = std::make_unique<sh::Progress>("synth", total);
+      bar->update(done);
+    });
+    if (bar) bar->finish();
+  }
+  sh::datasets::CheckResult check;
+  {
+    sh::ScopedTimer timer(report, "check");
+    check = sh::datasets::check_beat2_folder(a.out);
+  }
+  report.config().update(result.report["config"]);
+  report.outputs()["dir"] = a.out;
+  report.outputs()["clips"] = result.clips;
+  report.metrics() = result.report["summary"];
+  report.metrics()["check_problems"] = check.problems;
+  report.doc()["speakers"] = result.report["speakers"];
+  report.doc()["problems"] = check.report["problems"];
+  if (!a.report.empty()) {
+    report.outputs()["report"] = a.report;
+    report.write(a.report);
+  }
+  const auto& m = result.report["summary"];
+  std::printf("%s: %d clips, %.2f min of speech and motion, %d speakers, seed %llu (%.1f s)\n",
+              a.out.c_str(), result.clips, m["minutes"].get<double>(), o.speakers,
+              static_cast<unsigned long long>(o.seed), m["generation_s"].get<double>());
+  std::printf("emotions: %s\n", counts(m["emotions"]).c_str());
+  std::printf("stroke-onset median %.1f ms, hand speed anger+happiness / sadness %.2f, "
+              "min torso clearance %.3f m\n",
+              m["stroke_onset_median_ms_over_clips"].get<double>(), m["hand_speed_active_over_sadness"].get<double>(),
+              m["min_torso_clearance_m"].get<double>());
+  std::printf("data check: %d problem%s\n", check.problems, check.problems == 1 ? "" : "s");
+  for (const auto& p : check.report["problems"]) {
+    std::fprintf(stderr, "%s: %s\n", p["file"].get<std::string>().c_str(), p["problem"].get<std::string>().c_str());
+  }
+  return check.problems > 0 ? 1 : 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -152,6 +224,23 @@ int main(int argc, char** argv) {
       "Exit codes: 0 no problems; 1 problems found (the report is still written and lists them) "
       "or the folder could not be checked (nothing written); 2 usage error.");
 
+  SynthArgs synth_args;
+  CLI::App* synth = app.add_subcommand(
+      "synth", "Generate the synthetic co-speech corpus (espeak-ng speech, stand-in body motion driven by "
+               "it) in the BEAT2 layout, then check it.");
+  synth->add_option("--out", synth_args.out, "Output folder (new, empty, or made by synth before)")->required();
+  synth->add_option("--minutes", synth_args.minutes, "Total length (default: the profile's: standard 10, tiny 3.2)");
+  synth->add_option("--speakers", synth_args.speakers, "Number of speakers, 1-30 (default: standard 4, tiny 2)");
+  synth->add_option("--seed", synth_args.seed, "Seed: the same seed gives byte-identical files");
+  synth->add_option("--profile", synth_args.profile, "standard (~60 s clips) or tiny (~12 s clips, a few minutes)")
+      ->check(CLI::IsMember({"standard", "tiny"}));
+  synth->add_option("--clip-seconds", synth_args.clip_s, "Target clip length (default: the profile's)");
+  synth->add_option("--threads", synth_args.threads, "Worker threads (the output does not depend on it)")
+      ->check(CLI::Range(1, 64));
+  synth->add_option("--report", synth_args.report, "Write the JSON report here");
+  synth->footer("Exit codes: 0 corpus written and checked; 1 generation failed or the check found problems; "
+                "2 usage error.");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -160,6 +249,7 @@ int main(int argc, char** argv) {
   }
   return sh::run_tool(kTool, [&] {
     if (check->parsed()) return run_check(dir, report_path, json_out);
+    if (synth->parsed()) return run_synth(synth_args);
     return 2;
   });
 }
