@@ -1,0 +1,39 @@
+// The built-in Unitree G1 29-DoF (g1_29dof_rev_1_0): kinematics, limits, masses and inertias
+// transcribed from the official MJCF (unitree_ros, BSD-3-Clause) by
+// lib/robot/scripts/derive_g1.py, velocity limits from the official URDF, armatures from the
+// motor classes (robot-side.md 3.2), and collision capsules / boxes / spheres fitted to the
+// official meshes. No download needed.
+//
+// Bodies: the 30 of the MJCF (pelvis first, in MuJoCo order) then GMR's welded dummy bodies
+// left_toe_link / right_toe_link at (0.1, 0, -0.02) in the ankle roll links. Sites:
+// imu_in_pelvis, imu_in_torso. Joints: hardware (DDS motor index) order.
+#pragma once
+
+#include <array>
+
+#include <Eigen/Core>
+
+#include "sh/robot/model.h"
+
+namespace sh::robot {
+
+inline constexpr int kG1NumJoints = 29;
+
+// Joint names in hardware order.
+extern const std::array<const char*, kG1NumJoints> kG1JointNames;
+
+// kG1HardwareToIsaacLab[h] = IsaacLab (policy) position of hardware joint h;
+// kG1IsaacLabToHardware[i] = hardware index of IsaacLab joint i. (SONIC's policy_parameters.hpp
+// calls the first `isaaclab_to_mujoco` and the second `mujoco_to_isaaclab`.)
+extern const std::array<int, kG1NumJoints> kG1HardwareToIsaacLab;
+extern const std::array<int, kG1NumJoints> kG1IsaacLabToHardware;
+
+// The built-in model (built once, thread-safe).
+const RobotModel& g1_model();
+
+// Joint vectors between hardware order and IsaacLab order, for any model with isaaclab_index
+// (throws std::invalid_argument if it has none or the size is wrong).
+Eigen::VectorXd to_isaaclab(const RobotModel& model, const Eigen::VectorXd& q_hardware);
+Eigen::VectorXd from_isaaclab(const RobotModel& model, const Eigen::VectorXd& q_isaaclab);
+
+}  // namespace sh::robot
