@@ -1,0 +1,71 @@
+// Human side of the retargeting: SMPL-X frames (Y up, facing +Z) -> the world targets of the
+// matched robot bodies (Z up), as GMR builds them (robot-side.md 1.2 and 1.4):
+//   1. FK of the body joints: R_0 = exp(aa_0), R_i = R_parent exp(aa_i), positions from the
+//      shaped rest joints (the stand-in, or the user's SMPL-X model) plus the root translation;
+//   2. the one frame conversion of the toolkit: v_z = C v_y, R_z = C R_y, with C = Rx(+90 deg)
+//      (GMR's AMASS convention) followed, if face_x, by Rz(+90 deg) so the speaker faces +X as
+//      the robot does;
+//   3. scaling: s_b = table_b * h / h_assumed with h = 1.66 + 0.1 betas[0] (GMR's heuristic);
+//      the root is scaled about the world origin, the others about the root:
+//      p_r' = s_r p_r, p_b' = s_b (p_b - p_r) + p_r';
+//   4. offsets: R_b' = R_b R_off, p_b'' = p_b' + R_b' o_b, then ground_height taken off z.
+#pragma once
+
+#include <array>
+#include <vector>
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+
+#include "sh/body/model.h"
+#include "sh/retarget/config.h"
+
+namespace sh::retarget {
+
+// One frame's targets, one per config.match entry (same order).
+struct TargetFrame {
+  std::vector<Eigen::Vector3d> pos;
+  std::vector<Eigen::Matrix3d> rot;
+};
+
+// C: SMPL-X / BEAT2 world (Y up, facing +Z) -> robot world (Z up; facing +X if face_x).
+Eigen::Matrix3d input_rotation(bool face_x);
+
+class HumanTargets {
+ public:
+  HumanTargets(const body::BodyModel& body, const Eigen::VectorXd& betas, const RetargetConfig& config);
+
+  // pose: 165 axis-angle values (only the body joints up to the wrists are read),
+  // trans: root translation (metres, Y up). No allocation once `out` is sized.
+  void compute(const double* pose, const Eigen::Vector3d& trans, TargetFrame* out) const;
+  // The unscaled, unrotated joint positions in the robot world (after step 2), for tests.
+  void joints_z_up(const double* pose, const Eigen::Vector3d& trans,
+                   std::vector<Eigen::Vector3d>* pos, std::vector<Eigen::Matrix3d>* rot) const;
+
+  double height() const { return height_; }
+  double ratio() const { return ratio_; }  // h / h_assumed
+  int num_targets() const { return static_cast<int>(entries_.size()); }
+
+ private:
+  struct Entry {
+    int joint;
+    double scale;  // table * ratio
+    Eigen::Vector3d offset;
+    Eigen::Matrix3d rot_offset;
+  };
+  void fk(const double* pose, const Eigen::Vector3d& trans, Eigen::Vector3d* p, Eigen::Matrix3d* R) const;
+
+  static constexpr int kUsed = 22;  // joints 0..21 (pelvis .. right_wrist) suffice
+  std::array<Eigen::Vector3d, kUsed> rest_;
+  std::array<int, kUsed> parents_;
+  std::array<bool, kUsed> needed_;
+  Eigen::Matrix3d C_;
+  int root_ = 0;
+  double root_scale_ = 1.0;
+  double ground_ = 0.0;
+  double height_ = 1.66;
+  double ratio_ = 1.0;
+  std::vector<Entry> entries_;
+};
+
+}  // namespace sh::retarget
