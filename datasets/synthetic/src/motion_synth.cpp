@@ -6,13 +6,20 @@
 // never bends past 143 degrees, and the hand never enters the torso (targets and pole keep
 // wrists and elbows outside it; the generator measures it with FK on every clip).
 //
-// Strokes. Each chosen onset is a "hit": the wrist arrives there with zero velocity, coming
-// down from a lift. Between two hits of one gesture unit the hand travels a loop (up, and
-// forward then back), timed with a minimum-jerk warp, so the only speed minima of a unit are
-// its hits; a gap longer than the emotion's longest loop is a hold, then a loop into the next
-// hit. A unit starts with a preparation from the rest pose (arriving at the first hit) and
+// Strokes. Each chosen onset is a "hit": the wrist's loop arrives there with zero velocity,
+// coming down from a lift. Between two hits of one gesture unit the hand travels a loop (up,
+// and forward then back), timed with a minimum-jerk warp, so the only speed minima of a unit
+// are its hits; a gap longer than the emotion's longest loop is a hold, then a loop into the
+// next hit. A unit starts with a preparation from the rest pose (arriving at the first hit) and
 // ends with a slow retraction (leaving the last hit), both minimum-jerk, so the rest-to-gesture
 // transitions are smooth and do not add fast stops off the onsets.
+//
+// Hits are slow-downs, not stops, and the whole upper body moves with them (beat_phase): while
+// the speech is voiced, the torso bows into every hit and sways sideways through it, the
+// shoulders lift into it and the hand sweeps sideways through it. So every upper-body joint
+// (spine2 up to the wrists) has a speed minimum on each hit that stays above BEAT2's beat
+// threshold, and none in the pauses: the ground truth's beat consistency is high against its
+// own speech and drops against speech that is not its own.
 #include "motion_synth.h"
 
 #include <algorithm>
@@ -104,6 +111,48 @@ Vec3 arm_target(const ArmPlan& plan, double t, const Mat3& chest, const Mat3& up
   return rest();
 }
 
+// The beat clock of the gesture units: a phase that advances by 2 pi from one hit to the next
+// (so it is a multiple of 2 pi on every hit), its rate, and how engaged the body is (0 rest ..
+// 1 gesturing, as the arms). The body's coupled motions are functions of it: components that
+// peak on the hits (cos) and components that pass through zero there at a set speed (sin, with
+// an amplitude of speed / rate), so that every upper-body joint slows down on a hit without
+// stopping - a speed minimum above the BC threshold, as the slow-downs of human gesture hits.
+struct BeatPhase {
+  double phase = 0, rate = 0, engagement = 0;
+  double unit_rate = 1;  // the rate over the unit's mean hit interval (constant within a unit)
+};
+BeatPhase beat_phase(const std::vector<Unit>& units, double t) {
+  BeatPhase b;
+  for (const Unit& u : units) {
+    const double t0 = u.hits.front() - u.prep, t1 = u.hits.back() + u.retract;
+    if (t < t0) break;
+    if (t > t1) continue;
+    const size_t n = u.hits.size();
+    b.unit_rate = 2 * kPi * static_cast<double>(std::max<size_t>(1, n - 1)) /
+                  (n > 1 ? u.hits.back() - u.hits.front() : u.prep);
+    if (t <= u.hits.front()) {
+      b.rate = 2 * kPi / u.prep;
+      b.phase = -(u.hits.front() - t) * b.rate;
+      b.engagement = hit_warp((t - t0) / u.prep);
+      return b;
+    }
+    if (t >= u.hits.back()) {
+      const double last = n > 1 ? u.hits[n - 1] - u.hits[n - 2] : u.prep;
+      b.rate = 2 * kPi / last;
+      b.phase = 2 * kPi * static_cast<double>(n - 1) + (t - u.hits.back()) * b.rate;
+      b.engagement = 1 - settle_warp((t - u.hits.back()) / u.retract);
+      return b;
+    }
+    const size_t k = static_cast<size_t>(std::upper_bound(u.hits.begin(), u.hits.end(), t) - u.hits.begin());
+    const double gap = u.hits[k] - u.hits[k - 1];
+    b.rate = 2 * kPi / gap;
+    b.phase = 2 * kPi * static_cast<double>(k - 1) + (t - u.hits[k - 1]) * b.rate;
+    b.engagement = 1;
+    return b;
+  }
+  return b;
+}
+
 // Two-bone IK for one arm. side = +1 left (outward is +x), -1 right.
 struct ArmRig {
   int collar, shoulder, elbow, wrist;
@@ -147,6 +196,16 @@ struct TorsoAxis {
   }
 };
 constexpr double kClearance = 0.145;
+// Speeds through a hit (the coupled motions of beat_phase): the torso's sideways sway (rad/s,
+// summed over the spine) and the hand's sideways sweep (m/s, on top of what the torso
+// carries), and how far the shoulders lift into a hit (rad). BEAT2's beat consistency counts a
+// speed minimum as a beat only above 0.3 x BEAT2's mean speed of the joint (0.026-0.031 m/s for
+// spine2, spine3, neck, head, collars and shoulders, 0.075-0.081 m/s for the wrists). spine1
+// moves only with the pelvis (0.08 m below it): a beat there would need the pelvis to rock by
+// several degrees per stroke, so it gets none.
+constexpr double kTrunkHitSpeed = 0.45;
+constexpr double kHandHitSpeed = 0.07;
+constexpr double kShoulderLift = 0.04;
 
 void solve_arm(const ArmRig& r, const Mat3& collar_rot, const Vec3& shoulder, Vec3 target, const Vec3& pole,
                const TorsoAxis& torso, Eigen::VectorXd& pose) {
@@ -276,6 +335,7 @@ MotionOutput synthesize_motion(const MotionInput& in) {
     for (auto& n : plans[a].drift) n = SmoothNoise(rng, 0.05, 0.25);
   }
   std::vector<Stroke> strokes;
+  std::vector<Unit> clock_units;  // the units' hits and times, for the body's beat clock
   const double amp_ratio = st.amplitude / 0.1;
   for (size_t i = 0; i < hits.size();) {
     size_t j = i + 1;
@@ -314,6 +374,7 @@ MotionOutput synthesize_motion(const MotionInput& in) {
       }
       plans[a].units.push_back(ua);
     }
+    clock_units.push_back(u);
     i = j;
   }
 
@@ -335,6 +396,17 @@ MotionOutput synthesize_motion(const MotionInput& in) {
       sm[static_cast<size_t>(f)] = n ? s / n : 0;
     }
     speaking = sm;
+  }
+  // Voicing, ramping up over the 0.2 s before a phrase and down over its last 0.2 s: the
+  // coupled motions (beat_phase) live in speech only, so the body's beats are where the
+  // speech's are and it is quiet in the pauses (BC's audio beats are all in the phrases).
+  std::vector<double> voiced(static_cast<size_t>(T), 0.0);
+  for (int f = 0; f < T; ++f) {
+    const double t = f / fps;
+    for (const auto& [ps, pe] : in.phrases) {
+      const double g = hit_warp((t - ps + 0.2) / 0.2) * hit_warp((pe - t) / 0.2);
+      voiced[static_cast<size_t>(f)] = std::max(voiced[static_cast<size_t>(f)], g);
+    }
   }
   const double breath_hz = (st.emotion == 3 ? 0.20 : (st.emotion == 2 || st.emotion == 6) ? 0.33 : 0.26) *
                            rng.uniform(0.9, 1.1);
@@ -435,19 +507,35 @@ MotionOutput synthesize_motion(const MotionInput& in) {
     out.trans(f, 1) = y0 - leg_len * (1 - std::cos(phi));
     out.trans(f, 2) = 0.006 * sway_z(t);
 
-    // Torso: emotion posture + personal lean + breathing + a small bounce on strokes.
+    // Torso: emotion posture + personal lean + breathing + a small bounce on strokes, and the
+    // sway coupled to the strokes: forward on every hit (pitch, at rest there) while swaying
+    // sideways through it (roll, at kTrunkHitSpeed), so the chest, neck, head, collars and
+    // shoulders slow down on the hit without stopping. The sideways amplitude is speed / rate
+    // (continuous velocity from one interval to the next); the forward one is constant within
+    // a unit and larger, so the hits stay the speed minima.
+    BeatPhase bp = beat_phase(clock_units, t);
+    bp.engagement *= voiced[static_cast<size_t>(f)];
+    const double sway_b = std::min(kTrunkHitSpeed / bp.rate, 0.06);
+    const double sway_a = std::min(1.7 * kTrunkHitSpeed / bp.unit_rate, 0.09);
+    const double sway_pitch = bp.engagement * sway_a * std::cos(bp.phase);
+    const double sway_roll = bp.engagement * std::min(sway_b, 0.7 * sway_a) * std::sin(bp.phase);
     const double pitch = posture_pitch - 0.012 * br + 0.015 * bump * amp_ratio + 0.01 * spine_pitch(t);
     const double tyaw = st.spine_yaw + 0.03 * spine_yaw(t) * (0.5 + sp);
     const double roll = st.spine_roll;
     const double w[3] = {0.35, 0.35, 0.30};
+    // The sway bends low in the spine (spine1 most), so the spine2 joint above it moves too.
+    const double sw[3] = {0.60, 0.25, 0.15};
     const int spine[3] = {kSpine1, kSpine2, kSpine3};
-    for (int k = 0; k < 3; ++k) set_joint(pose, spine[k], ypr(pitch * w[k], tyaw * w[k], roll * w[k]));
+    for (int k = 0; k < 3; ++k) {
+      set_joint(pose, spine[k], ypr(pitch * w[k] + sway_pitch * sw[k], tyaw * w[k], roll * w[k] + sway_roll * sw[k]));
+    }
     const double hp = st.head_pitch + st.nod * bump + 0.02 * head_pitch(t) - 0.3 * posture_pitch * 0.5;
     const double hyaw = 0.05 * head_yaw(t) * (0.5 + sp) - 0.5 * st.spine_yaw;
     const double hroll = st.head_roll + spk.head_tilt + 0.02 * head_roll(t);
     set_joint(pose, kNeck, ypr(0.4 * hp, 0.4 * hyaw, 0.4 * hroll));
     set_joint(pose, kHead, ypr(0.6 * hp, 0.6 * hyaw, 0.6 * hroll));
-    const double raise = st.collar_raise + 0.015 * br;
+    // Shoulders lift into every hit.
+    const double raise = st.collar_raise + 0.015 * br + kShoulderLift * bp.engagement * (0.5 + 0.5 * std::cos(bp.phase));
     set_joint(pose, kLCollar, rz(raise));
     set_joint(pose, kRCollar, rz(-raise));
     pose(3 * kJaw) = 0.2 * jaw[static_cast<size_t>(f)];
@@ -458,7 +546,10 @@ MotionOutput synthesize_motion(const MotionInput& in) {
     for (int a = 0; a < 2; ++a) {
       const ArmRig& r = rigs[a];
       double e = 0;
-      const Vec3 offset = arm_target(plans[a], t, chest, R0, &e);
+      Vec3 offset = arm_target(plans[a], t, chest, R0, &e);
+      // The hand sweeps sideways through every hit, with the torso's sway: it slows down on
+      // the hit instead of stopping.
+      if (bp.rate > 0) offset -= e * bp.engagement * (kHandHitSpeed / bp.rate) * std::sin(bp.phase) * Vec3(chest.col(0));
       const Vec3 shoulder = state.joints.row(r.shoulder).transpose();
       // Elbows point out and back, a little down: far from the arm's line (a hanging arm
       // points down; a pole along it would spin the upper arm) and away from the torso.
@@ -469,7 +560,10 @@ MotionOutput synthesize_motion(const MotionInput& in) {
       const double flex_sign = left ? 1.0 : -1.0;  // extension: +z left, -z right
       const double ext = e * st.wrist_extension + (1 - e) * -0.12;
       set_joint(pose, r.wrist, rx(e * st.wrist_twist) * rz(flex_sign * ext));
-      const double curl = std::max(0.0, (1 - e) * 0.35 + e * st.finger_curl + 0.04 * curl_noise(t + a));
+      // Resting hands keep part of the emotion's hand shape (tense, fisted, open), so a clip
+      // with few gestures still shows its emotion in the hands.
+      const double rest_curl = 0.35 + 0.6 * (st.finger_curl - 0.35);
+      const double curl = std::max(0.0, (1 - e) * rest_curl + e * st.finger_curl + 0.04 * curl_noise(t + a));
       set_hand(pose, left ? kLHand : kRHand, left, curl, e * st.finger_spread);
     }
     out.poses.row(f) = pose.transpose();
