@@ -10,6 +10,10 @@ cd "$(dirname "$(readlink -f "$0")")"
 BUILD_DIR=${SH_BUILD_DIR:-build}
 JOBS=${SH_JOBS:-$(nproc)}
 PACKAGES_FILE=scripts/debian-packages.txt
+# OpenMP threads (libtorch, OpenBLAS) that spin while waiting make 2 training threads ~12x
+# slower than 1 when anything else runs (ctest -j, a second job); passive waiting does not
+# (measured in docs/training.md). OpenMP reads it before main(), so it is set here.
+export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-PASSIVE}
 
 log() { printf '==> %s\n' "$*" >&2; }
 
