@@ -2,14 +2,19 @@
 //
 //   socialhumanoid-eval --data DIR [--split test] --pred DIR [--pred DIR ...] [--body smplx.npz]
 //                       [--emotion-model FILE | --emotion-train-split train] [--save-emotion-model F]
-//                       [--reference-bugs] [--format text|markdown|csv] [--report r.json]
+//                       [--fgd RUN] [--reference-bugs] [--format text|markdown|csv] [--report r.json]
 //
 // Ground truth of the split is the first row; each --pred folder (BEAT2 npz files named as the
 // ground-truth clips; an optional meta.json {"name", "nfe"}) is one more. BC and Diversity follow
 // the BEAT2 protocol (docs/evaluation.md); --reference-bugs reproduces the published code's two
 // bugs for like-for-like comparison with printed numbers. Emotion match: a motion-only classifier
 // (trained on the corpus' train split unless a saved one is given) names each clip's emotion.
+// FGD: with --fgd, the Frechet distance between the ground truth's and each method's features
+// from a trained extractor (`socialhumanoid train-fgd`), pooled over the split.
 #include <cstdio>
+#include <filesystem>
+#include <functional>
+#include <map>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -22,11 +27,13 @@
 #include "sh/core/tool.h"
 #include "sh/datasets/beat2.h"
 #include "sh/eval/benchmark.h"
+#include "sh/eval/frechet.h"
+#include "sh/fgd/extractor.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"BEAT2 evaluation: BC, Diversity and emotion match of prediction folders against ground truth"};
   std::string data, split = "test", body_path, emotion_model, emotion_split = "train", save_model, format = "text",
-              report_path;
+              report_path, fgd_run;
   std::vector<std::string> preds;
   bool reference_bugs = false, no_emotion = false;
   app.add_option("--data", data, "BEAT2-layout corpus holding the ground truth")->required();
@@ -37,6 +44,7 @@ int main(int argc, char** argv) {
   app.add_option("--emotion-train-split", emotion_split, "split to train the emotion classifier on");
   app.add_flag("--no-emotion", no_emotion, "skip the emotion classifier");
   app.add_option("--save-emotion-model", save_model, "write the trained classifier here");
+  app.add_option("--fgd", fgd_run, "FGD extractor run folder or checkpoint (socialhumanoid train-fgd)");
   app.add_flag("--reference-bugs", reference_bugs, "reproduce the published BC code's two bugs");
   app.add_option("--format", format, "text, markdown or csv")->check(CLI::IsMember({"text", "markdown", "csv"}));
   app.add_option("--report", report_path, "JSON report (per clip and per method)");
@@ -75,11 +83,40 @@ int main(int argc, char** argv) {
       sh::ScopedTimer t(report, "pred:" + p);
       rows.push_back(sh::eval::evaluate_predictions(p, truth, body, options, classifier.get()));
     }
+    if (!fgd_run.empty()) {
+      sh::ScopedTimer t(report, "fgd");
+      const sh::fgd::FgdExtractor fx = sh::fgd::FgdExtractor::load(fgd_run);
+      auto pooled = [&](const std::function<std::filesystem::path(const sh::datasets::ClipEntry&)>& file_of) {
+        std::vector<sh::motion::RowMatrixXd> parts;
+        Eigen::Index n = 0;
+        for (const auto& e : truth) {
+          parts.push_back(fx.features(sh::datasets::read_beat2_npz(file_of(e))));
+          n += parts.back().rows();
+        }
+        sh::motion::RowMatrixXd all(n, parts.front().cols());
+        n = 0;
+        for (const auto& p : parts) {
+          all.middleRows(n, p.rows()) = p;
+          n += p.rows();
+        }
+        return all;
+      };
+      const sh::motion::RowMatrixXd gt = pooled([](const sh::datasets::ClipEntry& e) { return e.motion; });
+      for (size_t i = 0; i < preds.size(); ++i) {
+        const sh::datasets::Beat2Folder pf = sh::datasets::scan_beat2(preds[i]);
+        std::map<std::string, std::filesystem::path> by_id;
+        for (const auto& c : pf.clips) by_id[c.id] = c.motion;
+        rows[i + 1].fgd = sh::eval::frechet_distance(
+            gt, pooled([&](const sh::datasets::ClipEntry& e) { return by_id.at(e.id); }));
+      }
+      report.inputs()["fgd"] = fgd_run;
+      report.metrics()["fgd_extractor_step"] = fx.step();
+    }
     const std::string table = sh::eval::format_table(rows, format);
     std::fputs(table.c_str(), stdout);
     nlohmann::json methods = nlohmann::json::array();
     for (const auto& r : rows) {
-      methods.push_back({{"name", r.name}, {"nfe", r.nfe}, {"clips", r.clips}, {"bc", r.bc}, {"l1div", r.l1div},
+      methods.push_back({{"name", r.name}, {"nfe", r.nfe}, {"fgd", r.fgd < 0 ? nlohmann::json() : nlohmann::json(r.fgd)}, {"clips", r.clips}, {"bc", r.bc}, {"l1div", r.l1div},
                          {"emotion_match", r.emotion_match < 0 ? nlohmann::json() : nlohmann::json(r.emotion_match)},
                          {"per_clip", r.per_clip}});
     }
