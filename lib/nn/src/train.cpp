@@ -26,16 +26,11 @@ using nlohmann::json;
 
 namespace {
 
-struct AdamSlot {
-  std::string name;
-  torch::Tensor param, m, v;
-};
-
 struct PartState {
   motion::Part part;
   std::string name;
   RvqVae model{nullptr};
-  std::vector<AdamSlot> slots;
+  std::unique_ptr<torch::optim::AdamW> optim;
   torch::Tensor columns;
 };
 
@@ -48,23 +43,8 @@ double lr_at(const RvqTrainConfig& t, int64_t step) {
   return lr;
 }
 
-// AdamW as torch.optim.AdamW (decoupled weight decay, bias-corrected moments); written here so
-// its state is plain named tensors in the checkpoint.
-void adamw_step(std::vector<AdamSlot>& slots, const RvqTrainConfig& t, double lr, int64_t step) {
-  torch::NoGradGuard no_grad;
-  const double bc1 = 1.0 - std::pow(t.beta1, double(step));
-  const double bc2 = 1.0 - std::pow(t.beta2, double(step));
-  for (AdamSlot& s : slots) {
-    const torch::Tensor g = s.param.grad();
-    if (!g.defined()) continue;
-    if (t.weight_decay != 0) s.param.mul_(1.0 - lr * t.weight_decay);
-    s.m.mul_(t.beta1).add_(g, 1.0 - t.beta1);
-    s.v.mul_(t.beta2).addcmul_(g, g, 1.0 - t.beta2);
-    const torch::Tensor denom = (s.v.sqrt() / std::sqrt(bc2)).add_(t.eps);
-    s.param.addcdiv_(s.m, denom, -lr / bc1);
-    s.param.mutable_grad() = torch::Tensor();
-  }
-}
+// libtorch's optimisers key their per-parameter state by the tensor's address as text.
+std::string optim_key(const torch::Tensor& p) { return c10::guts::to_string(p.unsafeGetTensorImpl()); }
 
 torch::Tensor cpu_rng_state() {
   auto gen = at::detail::getDefaultCPUGenerator();
@@ -216,21 +196,33 @@ TrainRvqResult train_rvq_impl(const TrainRvqOptions& options) {
     if (result.resumed) load_module_state(*p.model, resume, name + ".", ckpt_path);
     p.model->to(device);
     p.model->train();
-    for (const auto& param : p.model->named_parameters(true)) {
-      AdamSlot s{param.key(), param.value(), torch::zeros_like(param.value()), torch::zeros_like(param.value())};
-      if (result.resumed) {
+    // torch.optim.AdamW (decoupled weight decay, bias-corrected moments); its state goes into
+    // the checkpoint as named tensors "optim.<part>.<param>.exp_avg|exp_avg_sq|step".
+    p.optim = std::make_unique<torch::optim::AdamW>(
+        p.model->parameters(true), torch::optim::AdamWOptions(t.lr)
+                                       .betas(std::make_tuple(t.beta1, t.beta2))
+                                       .eps(t.eps)
+                                       .weight_decay(t.weight_decay));
+    if (result.resumed) {
+      for (const auto& param : p.model->named_parameters(true)) {
         const std::string key = "optim." + name + "." + param.key();
-        for (const char* which : {".exp_avg", ".exp_avg_sq"}) {
-          auto it = resume.tensors.find(key + which);
-          if (it == resume.tensors.end()) throw Error(ckpt_path.string(), "missing tensor '" + key + which + "'");
+        const auto m = resume.tensors.find(key + ".exp_avg"), v = resume.tensors.find(key + ".exp_avg_sq"),
+                   n = resume.tensors.find(key + ".step");
+        const int found = (m != resume.tensors.end()) + (v != resume.tensors.end()) + (n != resume.tensors.end());
+        if (found == 0) continue;  // a parameter that never had a gradient has no state
+        if (found != 3) throw Error(ckpt_path.string(), "incomplete optimiser state for '" + key + "'");
+        for (const auto& it : {m, v}) {
           if (it->second.sizes() != param.value().sizes()) {
-            throw Error(ckpt_path.string(), "tensor '" + key + which + "' has shape " + shape_string(it->second) +
+            throw Error(ckpt_path.string(), "tensor '" + it->first + "' has shape " + shape_string(it->second) +
                                                 ", expected " + shape_string(param.value()));
           }
-          (std::string(which) == ".exp_avg" ? s.m : s.v).copy_(it->second);
         }
+        auto state = std::make_unique<torch::optim::AdamWParamState>();
+        state->exp_avg(m->second.to(device).clone());
+        state->exp_avg_sq(v->second.to(device).clone());
+        state->step(n->second.item<int64_t>());
+        p.optim->state()[optim_key(param.value())] = std::move(state);
       }
-      p.slots.push_back(std::move(s));
     }
     const std::vector<int>& cols = motion::part_columns(p.part);
     p.columns = torch::tensor(std::vector<int64_t>(cols.begin(), cols.end()), torch::kLong).to(device);
@@ -261,9 +253,14 @@ TrainRvqResult train_rvq_impl(const TrainRvqOptions& options) {
               {"data", options.data.string()}, {"windows", result.windows},   {"train_frames", set.total_frames()}};
     for (const auto& p : parts) {
       add_module_state(*p.model, p.name + ".", &c);
-      for (const auto& s : p.slots) {
-        c.tensors["optim." + p.name + "." + s.name + ".exp_avg"] = s.m.to(torch::kCPU).clone();
-        c.tensors["optim." + p.name + "." + s.name + ".exp_avg_sq"] = s.v.to(torch::kCPU).clone();
+      for (const auto& param : p.model->named_parameters(true)) {
+        const auto it = p.optim->state().find(optim_key(param.value()));
+        if (it == p.optim->state().end()) continue;
+        const auto& a = static_cast<const torch::optim::AdamWParamState&>(*it->second);
+        const std::string key = "optim." + p.name + "." + param.key();
+        c.tensors[key + ".exp_avg"] = a.exp_avg().to(torch::kCPU).clone();
+        c.tensors[key + ".exp_avg_sq"] = a.exp_avg_sq().to(torch::kCPU).clone();
+        c.tensors[key + ".step"] = torch::tensor(a.step(), torch::kInt64);
       }
     }
     c.tensors["stats.mean"] = torch::from_blob(const_cast<double*>(stats.mean.data()), {stats.dims()}, torch::kFloat64).clone();
@@ -302,7 +299,13 @@ TrainRvqResult train_rvq_impl(const TrainRvqOptions& options) {
         const torch::Tensor xp = x.index_select(2, p.columns);
         const VaeResult r = p.model->forward(xp);
         r.loss.backward();
-        adamw_step(p.slots, t, lr, step);
+        for (auto& group : p.optim->param_groups()) {
+          static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
+        }
+        p.optim->step();
+        // Undefined, not zero: a parameter with no gradient next step (a dropped quantizer
+        // stage) is then skipped by AdamW, as torch.optim skips grad None.
+        for (auto& param : p.model->parameters(true)) param.mutable_grad() = torch::Tensor();
         const double loss = r.loss.item<double>();
         total += loss;
         double perp = 0;

@@ -6,7 +6,7 @@
 //                "parts": {"upper": 78, ...}, ...}
 //   "<part>.<name>"             model parameters and buffers (PyTorch state_dict names, e.g.
 //                               "upper.encoder.net.0.weight", "upper.rvq.stages.0.codebook")
-//   "optim.<part>.<name>.exp_avg", ".exp_avg_sq"   AdamW moments
+//   "optim.<part>.<name>.exp_avg", ".exp_avg_sq", ".step"   torch::optim::AdamW state
 //   "stats.mean", "stats.std"   333-d normalisation of the train split (float64)
 //   "rng.cpu"                   the torch CPU generator state (uint8)
 // Includes torch/torch.h.
