@@ -13,6 +13,7 @@
 #include "sh/core/error.h"
 #include "sh/core/files.h"
 #include "sh/motion/rotation.h"
+#include "sh/motion/stack.h"
 
 namespace sh::eval {
 namespace {
@@ -207,19 +208,12 @@ EmotionClassifier EmotionClassifier::train(const body::BodyModel& body, const st
                                            const EmotionTrainOptions& o) {
   std::vector<motion::RowMatrixXd> parts;
   std::vector<int> labels;
-  Eigen::Index rows = 0;
   for (const motion::Clip& clip : clips) {
     if (clip.emotion < 0 || clip.emotion >= motion::kNumEmotions) continue;
     parts.push_back(emotion_features(body, clip, o.features));
-    rows += parts.back().rows();
     labels.insert(labels.end(), static_cast<size_t>(parts.back().rows()), clip.emotion);
   }
-  motion::RowMatrixXd all(rows, kEmotionFeatures);
-  Eigen::Index r = 0;
-  for (const auto& p : parts) {
-    all.middleRows(r, p.rows()) = p;
-    r += p.rows();
-  }
+  const motion::RowMatrixXd all = motion::stack_rows(parts, kEmotionFeatures);
   return train(all, labels, o);
 }
 

@@ -16,6 +16,7 @@
 #include "sh/fgd/extractor.h"
 #include "sh/fgd/skeleton.h"
 #include "sh/motion/frame333.h"
+#include "sh/motion/stack.h"
 #include "sh/nn/checkpoint.h"
 #include "sh/synthetic/corpus.h"
 #include "sh/testing/testing.h"
@@ -206,15 +207,7 @@ TEST(FgdTrain, OrdersTheSyntheticCorpus) {
   }
   ASSERT_FALSE(held.empty());
   auto stack = [](const std::vector<RowMatrixXd>& parts) {
-    Eigen::Index rows = 0;
-    for (const auto& p : parts) rows += p.rows();
-    RowMatrixXd out(rows, sh::fgd::kFeatureChannels);
-    rows = 0;
-    for (const auto& p : parts) {
-      out.middleRows(rows, p.rows()) = p;
-      rows += p.rows();
-    }
-    return out;
+    return sh::motion::stack_rows(parts, sh::fgd::kFeatureChannels);
   };
   const RowMatrixXd gt = stack(train);
   const double held_out = sh::eval::frechet_distance(gt, stack(held));

@@ -29,6 +29,7 @@
 #include "sh/eval/benchmark.h"
 #include "sh/eval/frechet.h"
 #include "sh/fgd/extractor.h"
+#include "sh/motion/stack.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"BEAT2 evaluation: BC, Diversity and emotion match of prediction folders against ground truth"};
@@ -88,18 +89,8 @@ int main(int argc, char** argv) {
       const sh::fgd::FgdExtractor fx = sh::fgd::FgdExtractor::load(fgd_run);
       auto pooled = [&](const std::function<std::filesystem::path(const sh::datasets::ClipEntry&)>& file_of) {
         std::vector<sh::motion::RowMatrixXd> parts;
-        Eigen::Index n = 0;
-        for (const auto& e : truth) {
-          parts.push_back(fx.features(sh::datasets::read_beat2_npz(file_of(e))));
-          n += parts.back().rows();
-        }
-        sh::motion::RowMatrixXd all(n, parts.front().cols());
-        n = 0;
-        for (const auto& p : parts) {
-          all.middleRows(n, p.rows()) = p;
-          n += p.rows();
-        }
-        return all;
+        for (const auto& e : truth) parts.push_back(fx.features(sh::datasets::read_beat2_npz(file_of(e))));
+        return sh::motion::stack_rows(parts, parts.front().cols());
       };
       const sh::motion::RowMatrixXd gt = pooled([](const sh::datasets::ClipEntry& e) { return e.motion; });
       for (size_t i = 0; i < preds.size(); ++i) {
