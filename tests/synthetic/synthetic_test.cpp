@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <map>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -375,7 +376,7 @@ TEST(SyntheticStyles, SpeakersAndTemplates) {
   EXPECT_EQ(syn::sentence_text(5, 2, 9), syn::sentence_text(5, 2, 9));
   EXPECT_THROW(syn::profile_defaults("huge"), sh::Error);
   // The i-th clip of every speaker reads the same sentence id; all eight emotions come early.
-  const auto plan = syn::plan_corpus({"/tmp/x", 16 * 12 / 60.0, 2, 1, "tiny"});
+  const auto plan = syn::plan_corpus({"/tmp/x", 16 * 7.5 / 60.0, 2, 1, "tiny"});
   ASSERT_EQ(plan.size(), 16u);
   std::map<int, int> emotions;
   for (size_t i = 0; i + 1 < plan.size(); i += 2) {
@@ -384,6 +385,32 @@ TEST(SyntheticStyles, SpeakersAndTemplates) {
     emotions[sh::datasets::emotion_from_sentence(plan[i].sentence_id)]++;
   }
   EXPECT_EQ(emotions.size(), 8u);
+}
+
+TEST(SyntheticCorpus, HeldOutClipsHaveATrainClipOfTheirSpeakerAndEmotion) {
+  // The tiny profile's default corpus: 48 clips of 7.5 s, 3 per speaker and emotion.
+  syn::CorpusOptions o;
+  o.out = sh::testing::temp_dir("synthetic_splits") / "corpus";
+  o.profile = "tiny";
+  const auto pd = syn::profile_defaults("tiny");
+  o.minutes = pd.minutes;
+  o.speakers = pd.speakers;
+  o.seed = 2;
+  const auto result = syn::generate_corpus(o);
+  std::set<std::pair<int, std::string>> train;
+  std::map<std::string, int> count;
+  for (const auto& c : result.report["clips"]) {
+    ++count[c["split"].get<std::string>()];
+    if (c["split"] == "train") train.insert({c["speaker"].get<int>(), c["emotion"].get<std::string>()});
+  }
+  EXPECT_EQ(result.clips, 48);
+  EXPECT_EQ(count["val"], 4);
+  EXPECT_EQ(count["test"], 4);
+  EXPECT_EQ(train.size(), 16u) << "every speaker has a train clip of every emotion";
+  for (const auto& c : result.report["clips"]) {
+    if (c["split"] == "train") continue;
+    EXPECT_TRUE(train.count({c["speaker"].get<int>(), c["emotion"].get<std::string>()})) << c["id"];
+  }
 }
 
 }  // namespace

@@ -61,8 +61,14 @@ std::string textgrid(const GeneratedClip& c) {
   return s.str();
 }
 
-std::string split_of(int index_in_speaker, int speaker_index) {
-  const int k = (index_in_speaker + speaker_index) % 8;
+// A clip is held out only when its speaker already has a train clip of the same emotion (an
+// earlier cycle through the emotions), as in BEAT2, whose test recordings are of speakers and
+// emotions it trains on: held-out clips then measure new sentences and gestures, not a style
+// never seen. Within later cycles the held-out emotions rotate with the speaker and the cycle
+// (2 of 8: 12.5 % val, 12.5 % test of those cycles).
+std::string split_of(int emotion, int cycle, int speaker_index) {
+  if (cycle == 0) return "train";
+  const int k = (emotion + 2 * speaker_index + cycle) % 8;
   return k == 6 ? "val" : k == 7 ? "test" : "train";
 }
 
@@ -87,7 +93,7 @@ json speaker_json(const SpeakerStyle& s) {
 
 ProfileDefaults profile_defaults(const std::string& profile) {
   if (profile == "standard") return {10.0, 4, 60.0};
-  if (profile == "tiny") return {3.2, 2, 12.0};
+  if (profile == "tiny") return {6.0, 2, 7.5};
   throw Error("profile", "unknown profile '" + profile + "' (standard or tiny)");
 }
 
@@ -153,11 +159,13 @@ CorpusResult generate_corpus(const CorpusOptions& o, const std::function<void(in
   fs::create_directories(o.out / "wave16k");
   fs::create_directories(o.out / "textgrid");
 
-  // Index of each clip within its speaker, for the split.
-  std::vector<int> index_in_speaker(plan.size());
+  // How many earlier clips of the same speaker and emotion each clip has, for the split.
+  std::vector<int> cycle_of(plan.size());
   {
-    std::map<int, int> count;
-    for (size_t i = 0; i < plan.size(); ++i) index_in_speaker[i] = count[plan[i].speaker.id]++;
+    std::map<std::pair<int, int>, int> count;
+    for (size_t i = 0; i < plan.size(); ++i) {
+      cycle_of[i] = count[{plan[i].speaker.id, datasets::emotion_from_sentence(plan[i].sentence_id)}]++;
+    }
   }
 
   std::vector<json> results(plan.size());
@@ -189,7 +197,8 @@ CorpusResult generate_corpus(const CorpusOptions& o, const std::function<void(in
                       {"speaker", spec.speaker.id},
                       {"sentence_id", spec.sentence_id},
                       {"emotion", motion::emotion_name(clip.motion.emotion)},
-                      {"split", split_of(index_in_speaker[i], (spec.speaker.id - 1) % 8)},
+                      {"split", split_of(datasets::emotion_from_sentence(spec.sentence_id), cycle_of[i],
+                                        (spec.speaker.id - 1) % 8)},
                       {"transcript", clip.transcript},
                       {"phrases_s", phrases},
                       {"onsets_s", onsets},

@@ -1,7 +1,5 @@
 #include "sh/nn/train.h"
 
-#include <ATen/CPUGeneratorImpl.h>
-
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -19,6 +17,7 @@
 #include "sh/nn/checkpoint.h"
 #include "sh/nn/rvq.h"
 #include "sh/nn/rvq_config.h"
+#include "sh/nn/run_state.h"
 
 namespace sh::nn {
 namespace fs = std::filesystem;
@@ -33,79 +32,6 @@ struct PartState {
   std::unique_ptr<torch::optim::AdamW> optim;
   torch::Tensor columns;
 };
-
-double lr_at(const RvqTrainConfig& t, int64_t step) {
-  double lr = t.lr;
-  if (t.warmup_steps > 0 && step < t.warmup_steps) lr *= double(step) / t.warmup_steps;
-  for (int64_t m : t.milestones) {
-    if (step >= m) lr *= t.gamma;
-  }
-  return lr;
-}
-
-// libtorch's optimisers key their per-parameter state by the tensor's address as text.
-std::string optim_key(const torch::Tensor& p) { return c10::guts::to_string(p.unsafeGetTensorImpl()); }
-
-torch::Tensor cpu_rng_state() {
-  auto gen = at::detail::getDefaultCPUGenerator();
-  std::lock_guard<std::mutex> lock(gen.mutex());
-  return gen.get_state();
-}
-
-void set_cpu_rng_state(const torch::Tensor& state) {
-  auto gen = at::detail::getDefaultCPUGenerator();
-  std::lock_guard<std::mutex> lock(gen.mutex());
-  gen.set_state(state);
-}
-
-// Keys that may change when a run is resumed: how long and how it runs, not what it learns.
-bool may_change(const std::string& section, const std::string& key) {
-  static const std::vector<std::string> train_keys = {"max_steps", "threads", "workers", "prefetch",
-                                                      "device", "checkpoint_every", "log_every"};
-  return section == "train" && std::find(train_keys.begin(), train_keys.end(), key) != train_keys.end();
-}
-
-void require_same_run(const json& saved, const json& now, const fs::path& where) {
-  for (const char* section : {"model", "train", "data"}) {
-    for (auto it = saved[section].begin(); it != saved[section].end(); ++it) {
-      if (may_change(section, it.key())) continue;
-      const json other = now[section].value(it.key(), json());
-      if (other != it.value()) {
-        throw Error(where.string(), std::string("the run was made with ") + section + "." + it.key() + " = " +
-                                        it.value().dump() + ", this config has " + other.dump() +
-                                        " (resume with the same config, or use a new --out)");
-      }
-    }
-  }
-}
-
-std::string format_row(const std::vector<std::string>& columns, const std::map<std::string, double>& s) {
-  std::string row;
-  char buf[64];
-  for (size_t i = 0; i < columns.size(); ++i) {
-    auto it = s.find(columns[i]);
-    std::snprintf(buf, sizeof buf, "%.9g", it == s.end() ? std::nan("") : it->second);
-    row += (i ? "," : "") + std::string(columns[i] == "step" ? std::to_string(int64_t(it->second)) : buf);
-  }
-  return row + "\n";
-}
-
-// Keeps the header and the rows up to `step`: rows logged after the checkpoint belong to a
-// run that did not survive.
-void truncate_csv(const fs::path& csv, int64_t step, const std::string& header) {
-  std::string kept = header;
-  if (fs::exists(csv)) {
-    std::istringstream in(read_file(csv));
-    std::string line;
-    std::getline(in, line);  // old header
-    while (std::getline(in, line)) {
-      if (line.empty()) continue;
-      const int64_t s = std::stoll(line.substr(0, line.find(',')));
-      if (s <= step) kept += line + "\n";
-    }
-  }
-  write_file_atomic(csv, kept);
-}
 
 }  // namespace
 
@@ -153,7 +79,7 @@ TrainRvqResult train_rvq_impl(const TrainRvqOptions& options) {
   Checkpoint resume;
   if (fs::exists(ckpt_path)) {
     resume = load_checkpoint(ckpt_path);
-    require_same_run(resume.meta.at("config"), resolved, ckpt_path);
+    require_same_run(resume.meta.at("config"), resolved, {"model", "train", "data"}, run_keys(), ckpt_path);
     result.resumed = true;
     result.start_step = resume.meta.at("step").get<int64_t>();
   }
@@ -203,27 +129,7 @@ TrainRvqResult train_rvq_impl(const TrainRvqOptions& options) {
                                        .betas(std::make_tuple(t.beta1, t.beta2))
                                        .eps(t.eps)
                                        .weight_decay(t.weight_decay));
-    if (result.resumed) {
-      for (const auto& param : p.model->named_parameters(true)) {
-        const std::string key = "optim." + name + "." + param.key();
-        const auto m = resume.tensors.find(key + ".exp_avg"), v = resume.tensors.find(key + ".exp_avg_sq"),
-                   n = resume.tensors.find(key + ".step");
-        const int found = (m != resume.tensors.end()) + (v != resume.tensors.end()) + (n != resume.tensors.end());
-        if (found == 0) continue;  // a parameter that never had a gradient has no state
-        if (found != 3) throw Error(ckpt_path.string(), "incomplete optimiser state for '" + key + "'");
-        for (const auto& it : {m, v}) {
-          if (it->second.sizes() != param.value().sizes()) {
-            throw Error(ckpt_path.string(), "tensor '" + it->first + "' has shape " + shape_string(it->second) +
-                                                ", expected " + shape_string(param.value()));
-          }
-        }
-        auto state = std::make_unique<torch::optim::AdamWParamState>();
-        state->exp_avg(m->second.to(device).clone());
-        state->exp_avg_sq(v->second.to(device).clone());
-        state->step(n->second.item<int64_t>());
-        p.optim->state()[optim_key(param.value())] = std::move(state);
-      }
-    }
+    if (result.resumed) load_adamw_state(*p.optim, *p.model, "optim." + name + ".", resume, ckpt_path, device);
     const std::vector<int>& cols = motion::part_columns(p.part);
     p.columns = torch::tensor(std::vector<int64_t>(cols.begin(), cols.end()), torch::kLong).to(device);
     parts.push_back(std::move(p));
@@ -236,13 +142,7 @@ TrainRvqResult train_rvq_impl(const TrainRvqOptions& options) {
   }
   resume = Checkpoint();  // free the copy
 
-  const std::vector<std::string> columns = scalar_columns(t.parts);
-  std::string header;
-  for (size_t i = 0; i < columns.size(); ++i) header += (i ? "," : "") + columns[i];
-  header += "\n";
-  truncate_csv(csv_path, result.start_step, header);
-  std::ofstream csv(csv_path, std::ios::app);
-  if (!csv) throw Error(csv_path.string(), "cannot open for writing");
+  ScalarLog csv(csv_path, scalar_columns(t.parts), result.start_step);
 
   auto save = [&](int64_t step, double elapsed) {
     Checkpoint c;
@@ -253,15 +153,7 @@ TrainRvqResult train_rvq_impl(const TrainRvqOptions& options) {
               {"data", options.data.string()}, {"windows", result.windows},   {"train_frames", set.total_frames()}};
     for (const auto& p : parts) {
       add_module_state(*p.model, p.name + ".", &c);
-      for (const auto& param : p.model->named_parameters(true)) {
-        const auto it = p.optim->state().find(optim_key(param.value()));
-        if (it == p.optim->state().end()) continue;
-        const auto& a = static_cast<const torch::optim::AdamWParamState&>(*it->second);
-        const std::string key = "optim." + p.name + "." + param.key();
-        c.tensors[key + ".exp_avg"] = a.exp_avg().to(torch::kCPU).clone();
-        c.tensors[key + ".exp_avg_sq"] = a.exp_avg_sq().to(torch::kCPU).clone();
-        c.tensors[key + ".step"] = torch::tensor(a.step(), torch::kInt64);
-      }
+      add_adamw_state(*p.optim, *p.model, "optim." + p.name + ".", &c);
     }
     c.tensors["stats.mean"] = torch::from_blob(const_cast<double*>(stats.mean.data()), {stats.dims()}, torch::kFloat64).clone();
     c.tensors["stats.std"] = torch::from_blob(const_cast<double*>(stats.std.data()), {stats.dims()}, torch::kFloat64).clone();
@@ -289,7 +181,7 @@ TrainRvqResult train_rvq_impl(const TrainRvqOptions& options) {
     while (step < t.max_steps) {
       const datasets::WindowBatch batch = loader.next();
       ++step;
-      const double lr = lr_at(t, step);
+      const double lr = scheduled_lr(t.lr, step, t.warmup_steps, t.milestones, t.gamma);
       const torch::Tensor x =
           torch::from_blob(const_cast<float*>(batch.data.data()), {batch.size, batch.length, batch.dims}, torch::kFloat32)
               .to(device);
@@ -299,9 +191,7 @@ TrainRvqResult train_rvq_impl(const TrainRvqOptions& options) {
         const torch::Tensor xp = x.index_select(2, p.columns);
         const VaeResult r = p.model->forward(xp);
         r.loss.backward();
-        for (auto& group : p.optim->param_groups()) {
-          static_cast<torch::optim::AdamWOptions&>(group.options()).lr(lr);
-        }
+        set_lr(*p.optim, lr);
         p.optim->step();
         // Undefined, not zero: a parameter with no gradient next step (a dropped quantizer
         // stage) is then skipped by AdamW, as torch.optim skips grad None.
@@ -324,8 +214,7 @@ TrainRvqResult train_rvq_impl(const TrainRvqOptions& options) {
       s["windows_per_s"] = double(step - result.start_step) * t.batch_size / std::max(1e-9, loop_s);
       s["elapsed_s"] = elapsed_before + loop_s;
       if (step % t.log_every == 0 || step == t.max_steps) {
-        csv << format_row(columns, s);
-        csv.flush();
+        csv.append(s);
       }
       result.steps.push_back(s);
       last = s;

@@ -126,11 +126,12 @@ struct CorpusOptions {
   double minutes = 10.0;
   int speakers = 4;
   uint64_t seed = 1;
-  std::string profile = "standard";  // "standard": ~60 s clips; "tiny": ~12 s clips
+  std::string profile = "standard";  // "standard": ~60 s clips; "tiny": ~7.5 s clips
   double clip_s = 0.0;               // <= 0: the profile's
   int threads = 2;
 };
-// Profile defaults for flags the user did not give: tiny = 3.2 minutes, 2 speakers.
+// Profile defaults for flags the user did not give: tiny = 4 minutes of 7.5 s clips, 2
+// speakers: two clips per speaker and emotion, so that it has held-out clips.
 struct ProfileDefaults {
   double minutes;
   int speakers;
