@@ -22,7 +22,20 @@ struct Scored {
   ClipBeatScore beat;
   L1DiversitySum l1;
   int predicted_emotion = -1;
+  double wrist_speed_sum = 0;  // m/s summed over frame steps (mean of the two wrists)
+  int wrist_steps = 0;
 };
+
+// Motion energy as the synthetic corpus defines its emotions: the mean speed of the wrists
+// (SMPL-X joints 20, 21) in the protocol's root-fixed joint positions.
+void add_wrist_speed(const motion::RowMatrixXd& joints, double fps, Scored* s) {
+  for (Eigen::Index t = 1; t < joints.rows(); ++t) {
+    double v = 0;
+    for (int j : {20, 21}) v += (joints.row(t).segment<3>(3 * j) - joints.row(t - 1).segment<3>(3 * j)).norm();
+    s->wrist_speed_sum += 0.5 * v * fps;
+    ++s->wrist_steps;
+  }
+}
 
 Scored score_clip(const motion::Clip& motion, const datasets::ClipEntry& truth, const Eigen::VectorXd& betas,
                   const std::vector<double>& audio_beat_times, const body::BodyModel& body,
@@ -31,6 +44,7 @@ Scored score_clip(const motion::Clip& motion, const datasets::ClipEntry& truth, 
   const motion::RowMatrixXd joints = protocol_joints(body, betas, motion.poses);
   s.l1 = l1_diversity_clip(joints);
   s.beat = clip_beat_consistency(joints, audio_beat_times, o.beat);
+  add_wrist_speed(joints, motion.fps, &s);
   if (classifier && motion.frames() >= 3) s.predicted_emotion = classifier->predict(body, motion);
   (void)truth;
   return s;
@@ -44,6 +58,8 @@ MethodRow evaluate(const std::string& name, const std::vector<datasets::ClipEntr
   std::vector<ClipBeatScore> beats;
   std::vector<L1DiversitySum> l1;
   int asked = 0, matched = 0;
+  double speed_sum = 0;
+  int speed_steps = 0;
   for (const datasets::ClipEntry& e : truth) {
     const motion::Clip gt = datasets::read_beat2_npz(e.motion);
     const motion::Clip m = motion_of(e);
@@ -57,7 +73,10 @@ MethodRow evaluate(const std::string& name, const std::vector<datasets::ClipEntr
     beats.push_back(s.beat);
     l1.push_back(s.l1);
     nlohmann::json c{{"id", e.id}, {"frames", m.frames()}, {"bc", s.beat.score}, {"audio_beats", s.beat.audio_beats},
-                     {"l1div", s.l1.frames ? s.l1.sum / static_cast<double>(s.l1.frames) : 0.0}};
+                     {"l1div", s.l1.frames ? s.l1.sum / static_cast<double>(s.l1.frames) : 0.0},
+                     {"wrist_speed_m_s", s.wrist_steps ? s.wrist_speed_sum / s.wrist_steps : 0.0}};
+    speed_sum += s.wrist_speed_sum;
+    speed_steps += s.wrist_steps;
     if (classifier && e.name.emotion >= 0) {
       ++asked;
       matched += s.predicted_emotion == e.name.emotion;
@@ -69,6 +88,7 @@ MethodRow evaluate(const std::string& name, const std::vector<datasets::ClipEntr
   row.clips = static_cast<int>(truth.size());
   row.bc = dataset_beat_consistency(beats);
   row.l1div = l1_diversity(l1);
+  row.wrist_speed = speed_steps ? speed_sum / speed_steps : 0.0;
   if (classifier && asked > 0) row.emotion_match = static_cast<double>(matched) / asked;
   return row;
 }
@@ -144,6 +164,32 @@ MethodRow evaluate_predictions(const std::filesystem::path& folder, const std::v
       },
       body, o, classifier);
   row.nfe = nfe;
+  // AIST: the generator's own time per sentence, from the per-clip reports `generate --report`
+  // leaves beside its motion (<id>.json: timings_s.generate, model load excluded).
+  double aist_sum = 0;
+  int aist_n = 0;
+  for (const auto& e : truth) {
+    const std::filesystem::path r = by_id.at(e.id).parent_path() / (e.id + ".json");
+    if (!std::filesystem::exists(r)) continue;
+    nlohmann::json j;
+    try {
+      std::ifstream in(r);
+      j = nlohmann::json::parse(in);
+    } catch (const nlohmann::json::exception& ex) {
+      throw Error(r.string(), std::string("not valid JSON: ") + ex.what());
+    }
+    if (!j.contains("timings_s") || !j["timings_s"].contains("generate")) continue;
+    aist_sum += j["timings_s"]["generate"].get<double>();
+    ++aist_n;
+    if (row.aist_context.is_null()) {
+      row.aist_context = {{"machine", j.value("machine", nlohmann::json())},
+                          {"threads", j.value("config", nlohmann::json::object()).value("threads", 0)},
+                          {"parameters", j.value("metrics", nlohmann::json::object())
+                                             .value("model", nlohmann::json::object())
+                                             .value("parameters", int64_t(0))}};
+    }
+  }
+  if (aist_n == static_cast<int>(truth.size())) row.aist_s = aist_sum / aist_n;
   return row;
 }
 
@@ -161,11 +207,13 @@ std::string format_table(const std::vector<MethodRow>& rows, const std::string& 
   if (format != "text" && format != "markdown" && format != "csv") {
     throw std::invalid_argument("format_table: format must be text, markdown or csv, got '" + format + "'");
   }
-  const std::vector<std::string> head{"Method", "FGD x10^-1", "BC", "Diversity", "Emotion match", "NFE", "Clips"};
+  const std::vector<std::string> head{"Method", "FGD x10^-1", "BC", "Diversity", "Emotion match", "Wrist m/s", "NFE",
+                                      "AIST s", "Clips"};
   std::vector<std::vector<std::string>> cells;
   for (const MethodRow& r : rows) {
     cells.push_back({r.name, r.fgd < 0 ? "-" : fmt(10.0 * r.fgd, "%.3f"), fmt(r.bc, "%.3f"), fmt(r.l1div, "%.3f"),
-                     r.emotion_match < 0 ? "-" : fmt(100.0 * r.emotion_match, "%.1f%%"), r.nfe,
+                     r.emotion_match < 0 ? "-" : fmt(100.0 * r.emotion_match, "%.1f%%"), fmt(r.wrist_speed, "%.3f"), r.nfe,
+                     r.aist_s < 0 ? "-" : fmt(r.aist_s, "%.4f"),
                      std::to_string(r.clips)});
   }
   std::string out;

@@ -62,13 +62,26 @@ TEST(EvalBenchmark, GroundTruthCopyAndStillBody) {
   EXPECT_GT(gt.l1div, 1.0);
   EXPECT_LT(still.l1div, 1e-9);
   EXPECT_EQ(still.bc, 0.0);  // a body that never moves has no speed minima above the threshold
+  // Motion energy: the still body's wrists do not move; the real clip's do.
+  EXPECT_EQ(still.wrist_speed, 0.0);
+  EXPECT_GT(gt.wrist_speed, 0.05);
+  EXPECT_DOUBLE_EQ(copy.wrist_speed, gt.wrist_speed);
+  // AIST only from per-clip generate reports beside the motion.
+  EXPECT_LT(copy.aist_s, 0.0);
+  std::ofstream(f.copy / "2_scott_0_1_1.json")
+      << R"({"timings_s": {"generate": 0.25}, "config": {"threads": 2}, "metrics": {"model": {"parameters": 7}}})";
+  const sh::eval::MethodRow timed = sh::eval::evaluate_predictions(f.copy, truth, body, o, nullptr);
+  EXPECT_DOUBLE_EQ(timed.aist_s, 0.25);
+  EXPECT_EQ(timed.aist_context["threads"], 2);
+  EXPECT_EQ(timed.aist_context["parameters"], 7);
+  fs::remove(f.copy / "2_scott_0_1_1.json");
   EXPECT_EQ(still.name, "Mean pose");
   EXPECT_EQ(still.nfe, "1");
   const std::string md = sh::eval::format_table({gt, copy, still}, "markdown");
   EXPECT_NE(md.find("| Ground Truth"), std::string::npos);
   EXPECT_NE(md.find("Mean pose"), std::string::npos);
   const std::string csv = sh::eval::format_table({gt}, "csv");
-  EXPECT_EQ(csv.substr(0, csv.find('\n')), "Method,FGD x10^-1,BC,Diversity,Emotion match,NFE,Clips");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')), "Method,FGD x10^-1,BC,Diversity,Emotion match,Wrist m/s,NFE,AIST s,Clips");
   EXPECT_THROW(sh::eval::format_table({gt}, "html"), std::invalid_argument);
 }
 

@@ -36,6 +36,11 @@ struct MethodRow {
   double l1div = 0.0;
   double emotion_match = -1.0;           // fraction in [0, 1]; -1 without a classifier
   double fgd = -1.0;                     // raw FGD; -1 when not computed
+  double wrist_speed = 0.0;              // mean wrist speed, m/s (motion energy; frame-weighted)
+  // AIST: mean generation seconds per sentence, when every clip has a `generate --report`
+  // beside it (<id>.json); -1 otherwise. aist_context: machine, threads, parameters.
+  double aist_s = -1.0;
+  nlohmann::json aist_context;
   nlohmann::json per_clip = nlohmann::json::array();
 };
 
