@@ -99,6 +99,26 @@ MotionAutoencoderImpl::MotionAutoencoderImpl() {
   decoder = register_module("decoder", MotionDecoder());
 }
 
+void init_from_data(MotionAutoencoderImpl& model, const torch::Tensor& mean, const torch::Tensor& std,
+                    double min_std) {
+  torch::NoGradGuard no_grad;
+  const torch::Tensor mu = mean.to(torch::kFloat32).reshape({kInputChannels});
+  const torch::Tensor sd = std.to(torch::kFloat32).reshape({kInputChannels}).clamp_min(min_std);
+  // Encoder, first layer: W x + b with x = mu + sd z becomes W' z + b' for W' = W sd, so take
+  // W = W0 / sd and b = b0 - W mu, summed over the kernel taps (zero padding at the clip ends
+  // leaves a small edge effect, as in any conv).
+  auto& first = *model.encoder->layers[0]->as<SkeletonResidualImpl>();
+  for (SkeletonConvImpl* conv : {first.residual.get(), first.shortcut.get()}) {
+    conv->weight.div_(sd.view({1, kInputChannels, 1}));
+    conv->weight.mul_(conv->mask);
+    conv->bias.sub_((conv->weight * mu.view({1, kInputChannels, 1})).sum({1, 2}));
+  }
+  // Decoder, last layer: outputs mu + sd * (W0 h + b0).
+  auto* last = model.decoder->net->ptr(model.decoder->net->size() - 1)->as<torch::nn::Conv1dImpl>();
+  last->weight.mul_(sd.view({kInputChannels, 1, 1}));
+  last->bias.mul_(sd).add_(mu);
+}
+
 torch::Tensor sixd_to_matrix(const torch::Tensor& d6) {
   const torch::Tensor a1 = d6.narrow(-1, 0, 3), a2 = d6.narrow(-1, 3, 3);
   const torch::Tensor b1 = torch::nn::functional::normalize(a1, torch::nn::functional::NormalizeFuncOptions().dim(-1));
@@ -108,7 +128,8 @@ torch::Tensor sixd_to_matrix(const torch::Tensor& d6) {
   return torch::stack({b1, b2, b3}, -2);
 }
 
-torch::Tensor reconstruction_loss(const torch::Tensor& pred, const torch::Tensor& target, torch::Tensor* geodesic) {
+torch::Tensor reconstruction_loss(const torch::Tensor& pred, const torch::Tensor& target, torch::Tensor* geodesic,
+                                  const LossWeights& w) {
   // (B, 330, T) -> (B, T, 55, 3, 3)
   auto to_rot = [](const torch::Tensor& x) {
     return sixd_to_matrix(x.transpose(1, 2).reshape({x.size(0), x.size(2), 55, 6}));
@@ -123,7 +144,7 @@ torch::Tensor reconstruction_loss(const torch::Tensor& pred, const torch::Tensor
   const torch::Tensor vt = rt.narrow(1, 1, rt.size(1) - 1) - rt.narrow(1, 0, rt.size(1) - 1);
   const torch::Tensor ap = vp.narrow(1, 1, vp.size(1) - 1) - vp.narrow(1, 0, vp.size(1) - 1);
   const torch::Tensor at = vt.narrow(1, 1, vt.size(1) - 1) - vt.narrow(1, 0, vt.size(1) - 1);
-  return 10.0 * angle + torch::l1_loss(vp, vt) + torch::l1_loss(ap, at);
+  return w.geodesic * angle + w.velocity * torch::l1_loss(vp, vt) + w.acceleration * torch::l1_loss(ap, at);
 }
 
 }  // namespace sh::fgd

@@ -68,10 +68,26 @@ struct MotionAutoencoderImpl : torch::nn::Module {
 };
 TORCH_MODULE(MotionAutoencoder);
 
+// Folds the training data's per-channel statistics of the 330 input channels into the first
+// encoder layer and the last decoder layer, as if the network were fed z-scored 6D and
+// predicted z-scored 6D, while its input and output stay raw 6D (the reference's contract, so
+// weights exported from PyTorch still load). Why: the 6D of a joint moves by a few hundredths
+// around a large constant (a rotation's rows are unit vectors), and with default weights the
+// motion is a tiny ripple on that constant; Adam moves a weight by about lr per step, so
+// learning the x20..x100 gain the motion needs takes thousands of steps, and until then the
+// features are the static pose. std is floored at `min_std` so still channels (the eyes) are
+// not amplified without bound.
+void init_from_data(MotionAutoencoderImpl& model, const torch::Tensor& mean, const torch::Tensor& std,
+                    double min_std);
+
 // (..., 6) rows-6D -> (..., 3, 3) rotation matrices (Gram-Schmidt on the rows, as lib/motion).
 torch::Tensor sixd_to_matrix(const torch::Tensor& d6);
 // The training loss of the reference AE: 10 x mean geodesic angle + L1 of the rotation
-// matrices' velocity + L1 of their acceleration. pred, target: (B, 330, T).
-torch::Tensor reconstruction_loss(const torch::Tensor& pred, const torch::Tensor& target, torch::Tensor* geodesic);
+// matrices' velocity + L1 of their acceleration (the default weights). pred, target: (B, 330, T).
+struct LossWeights {
+  double geodesic = 10.0, velocity = 1.0, acceleration = 1.0;
+};
+torch::Tensor reconstruction_loss(const torch::Tensor& pred, const torch::Tensor& target, torch::Tensor* geodesic,
+                                  const LossWeights& weights = {});
 
 }  // namespace sh::fgd

@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -22,9 +23,12 @@ inline constexpr const char* kFgdFormat = "socialhumanoid-fgd";
 namespace {
 
 nlohmann::json config_json(const TrainFgdOptions& o) {
-  return {{"window", o.window}, {"stride", o.stride}, {"batch", o.batch}, {"lr", o.lr}, {"seed", o.seed},
-          {"splits", o.splits}, {"max_steps", o.max_steps}, {"checkpoint_every", o.checkpoint_every},
-          {"threads", o.threads}, {"workers", o.workers}};
+  return {{"window", o.window}, {"stride", o.stride}, {"batch", o.batch}, {"lr", o.lr}, {"schedule", o.schedule},
+          {"warmup_steps", o.warmup_steps}, {"lr_final", o.lr_final}, {"geodesic_weight", o.geodesic_weight},
+          {"velocity_weight", o.velocity_weight}, {"acceleration_weight", o.acceleration_weight}, {"data_init", o.data_init},
+          {"init_min_std", o.init_min_std}, {"seed", o.seed}, {"splits", o.splits},
+          {"max_steps", o.max_steps}, {"checkpoint_every", o.checkpoint_every}, {"threads", o.threads},
+          {"workers", o.workers}};
 }
 
 void check_options(const TrainFgdOptions& o) {
@@ -35,14 +39,35 @@ void check_options(const TrainFgdOptions& o) {
       o.workers < 1 || o.log_every < 1) {
     throw Error("train-fgd", "stride, batch, checkpoint_every, log_every, threads and workers must be >= 1, lr > 0");
   }
+  if (o.schedule != "constant" && o.schedule != "cosine") {
+    throw Error("train-fgd", "schedule must be constant or cosine, got " + o.schedule);
+  }
+  if (o.warmup_steps < 0 || !(o.lr_final >= 0.0 && o.lr_final <= 1.0)) {
+    throw Error("train-fgd", "warmup_steps must be >= 0 and lr_final in [0, 1]");
+  }
 }
 
 // The settings that decide the numbers must match on resume; the rest may change.
 void check_resumable(const nlohmann::json& saved, const TrainFgdOptions& o, const std::filesystem::path& path) {
   const nlohmann::json now = config_json(o);
-  for (const char* k : {"window", "stride", "batch", "lr", "seed", "splits"}) {
-    if (saved.value(k, nlohmann::json()) != now[k]) {
-      throw Error(path.string(), std::string("was trained with ") + k + " = " + saved.value(k, nlohmann::json()).dump() +
+  std::vector<std::string> keys{"window", "stride", "batch", "lr", "schedule", "warmup_steps", "geodesic_weight",
+                                "velocity_weight", "acceleration_weight", "data_init", "init_min_std", "seed",
+                                "splits"};
+  if (o.schedule == "cosine") {
+    keys.push_back("lr_final");
+    keys.push_back("max_steps");
+  }
+  for (const std::string& k : keys) {
+    // Runs saved before the schedule existed were constant, without warm-up.
+    nlohmann::json was = saved.value(k, nlohmann::json());
+    if (was.is_null() && k == "schedule") was = "constant";
+    if (was.is_null() && k == "warmup_steps") was = 0;
+    if (was.is_null() && k == "geodesic_weight") was = 10.0;
+    if (was.is_null() && (k == "velocity_weight" || k == "acceleration_weight")) was = 1.0;
+    if (was.is_null() && k == "data_init") was = false;
+    if (was.is_null() && k == "init_min_std") was = now[k];
+    if (was != now[k]) {
+      throw Error(path.string(), "was trained with " + k + " = " + was.dump() +
                                      ", this run asks for " + now[k].dump() + " (use another --out to start afresh)");
     }
   }
@@ -52,6 +77,17 @@ void check_resumable(const nlohmann::json& saved, const TrainFgdOptions& o, cons
 std::string adam_key(const torch::Tensor& p) { return c10::guts::to_string(p.unsafeGetTensorImpl()); }
 
 }  // namespace
+
+double fgd_learning_rate(const TrainFgdOptions& o, int64_t step) {
+  if (o.warmup_steps > 0 && step < o.warmup_steps) {
+    return o.lr * static_cast<double>(step + 1) / static_cast<double>(o.warmup_steps);
+  }
+  if (o.schedule != "cosine") return o.lr;
+  const int64_t span = o.max_steps - o.warmup_steps;
+  if (span <= 0) return o.lr;
+  const double t = std::min(1.0, static_cast<double>(step - o.warmup_steps) / static_cast<double>(span));
+  return o.lr * (o.lr_final + (1.0 - o.lr_final) * 0.5 * (1.0 + std::cos(M_PI * t)));
+}
 
 TrainFgdResult train_fgd(const TrainFgdOptions& o) {
   check_options(o);
@@ -76,6 +112,12 @@ TrainFgdResult train_fgd(const TrainFgdOptions& o) {
 
   torch::manual_seed(static_cast<uint64_t>(o.seed));
   MotionAutoencoder model;
+  if (o.data_init) {
+    const motion::NormStats stats = datasets::compute_clip_stats(set);
+    const torch::Tensor mean = torch::from_blob(const_cast<double*>(stats.mean.data()), {stats.dims()}, torch::kFloat64);
+    const torch::Tensor sd = torch::from_blob(const_cast<double*>(stats.std.data()), {stats.dims()}, torch::kFloat64);
+    init_from_data(*model, mean.narrow(0, 0, kInputChannels), sd.narrow(0, 0, kInputChannels), o.init_min_std);
+  }
   torch::optim::Adam optimizer(model->parameters(), torch::optim::AdamOptions(o.lr));
   const auto named = model->named_parameters();
 
@@ -156,8 +198,11 @@ TrainFgdResult train_fgd(const TrainFgdOptions& o) {
     // (B, T, 333) -> the 330 rotation channels, (B, 330, T).
     const torch::Tensor all = torch::from_blob(const_cast<float*>(b.data.data()), {b.size, b.length, b.dims}, torch::kFloat32);
     const torch::Tensor x = all.narrow(2, 0, kInputChannels).transpose(1, 2).contiguous();
+    const double lr = fgd_learning_rate(o, step);
+    for (auto& group : optimizer.param_groups()) static_cast<torch::optim::AdamOptions&>(group.options()).lr(lr);
     torch::Tensor geodesic;
-    const torch::Tensor loss = reconstruction_loss(model->decoder->forward(model->encoder->forward(x)), x, &geodesic);
+    const torch::Tensor loss = reconstruction_loss(model->decoder->forward(model->encoder->forward(x)), x, &geodesic,
+                                                  {o.geodesic_weight, o.velocity_weight, o.acceleration_weight});
     optimizer.zero_grad();
     loss.backward();
     optimizer.step();

@@ -31,14 +31,33 @@ struct TrainFgdOptions {
   std::filesystem::path data;  // BEAT2-layout folder
   std::filesystem::path out;   // run folder
   std::vector<std::string> splits{"train"};
+  // The defaults are the recipe measured in docs/evaluation.md (FGD section): the reference's
+  // windows and loss, with a smaller batch, a higher peak rate decayed by a cosine, and the
+  // data-dependent initialisation, because the reference's 100 epochs of BEAT2 at lr 1e-4 are
+  // out of reach on a CPU.
   int window = 64;   // frames, a multiple of 16
   int stride = 20;
-  int batch = 32;
-  double lr = 1e-4;
-  int64_t max_steps = 2000;
+  int batch = 8;
+  double lr = 3e-3;
+  // "cosine": linear warm-up over warmup_steps, then cosine decay to lr_final * lr at max_steps
+  // (max_steps then decides the numbers, so a resume must keep it); "constant": lr throughout.
+  std::string schedule = "cosine";
+  int64_t warmup_steps = 20;
+  double lr_final = 0.05;
+  // Loss weights: geodesic angle (radians) and the L1 of the rotation matrices' velocity and
+  // acceleration. The reference AE uses 10, 1, 1.
+  double geodesic_weight = 10.0, velocity_weight = 1.0, acceleration_weight = 1.0;
+  // Start from the training data's per-channel 6D statistics folded into the first encoder and
+  // last decoder layer (see init_from_data in src/model.h); the architecture and the raw-6D
+  // input are unchanged. std floored at init_min_std.
+  bool data_init = true;
+  double init_min_std = 0.01;
+  int64_t max_steps = 1500;
   int64_t checkpoint_every = 200;
   int64_t log_every = 10;
-  int threads = 2;
+  // libtorch threads. 1 by default: on a shared 2-core machine two threads ran at 3 windows/s
+  // against one thread's 39 (OpenMP threads spin while they wait for a core).
+  int threads = 1;
   int workers = 1;
   uint64_t seed = 1;
   bool show_progress = true;
@@ -55,6 +74,8 @@ struct TrainFgdResult {
 };
 
 TrainFgdResult train_fgd(const TrainFgdOptions& options);
+// The learning rate of step `step` (0-based) under the options' schedule.
+double fgd_learning_rate(const TrainFgdOptions& options, int64_t step);
 
 class FgdExtractor {
  public:
