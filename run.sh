@@ -66,7 +66,9 @@ run_tests() {
 
 demo() {
   setup
-  build
+  # Only what the demo runs: a fresh machine then builds in minutes, not the whole test suite.
+  cmake -S . -B "$BUILD_DIR" -DCMAKE_BUILD_TYPE=Release >/dev/null
+  cmake --build "$BUILD_DIR" -j "$JOBS" --target socialhumanoid socialhumanoid-demo
   "$BUILD_DIR/bin/socialhumanoid" demo "$@"
 }
 

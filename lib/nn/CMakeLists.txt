@@ -4,7 +4,7 @@
 # run a model free of it.
 find_package(Torch REQUIRED)
 sh_library(NAME nn DIR ${CMAKE_CURRENT_SOURCE_DIR}
-  DEPS sh::clips sh::datasets sh::body sh::motion sh::io sh::core ${TORCH_LIBRARIES})
+  DEPS sh::clips sh::datasets sh::audio sh::body sh::motion sh::io sh::core ${TORCH_LIBRARIES})
 target_compile_options(sh_nn PUBLIC ${TORCH_CXX_FLAGS})
 # find_package's imported targets (torch, torch_cpu, c10, ...) are local to this folder; the
 # tools, tests and benchmarks that link sh::nn live elsewhere, so make them global.
@@ -15,3 +15,9 @@ foreach(_t ${_nn_imported})
     set_target_properties(${_t} PROPERTIES IMPORTED_GLOBAL TRUE)
   endif()
 endforeach()
+# SUNDIALS ARKODE integrates the flow-matching baseline adaptively (sh/nn/flow.h).
+find_path(SUNDIALS_INCLUDE_DIR arkode/arkode_erkstep.h REQUIRED)
+find_library(SUNDIALS_ARKODE_LIB sundials_arkode REQUIRED)
+find_library(SUNDIALS_NVECSERIAL_LIB sundials_nvecserial REQUIRED)
+target_include_directories(sh_nn PRIVATE ${SUNDIALS_INCLUDE_DIR})
+target_link_libraries(sh_nn PRIVATE ${SUNDIALS_ARKODE_LIB} ${SUNDIALS_NVECSERIAL_LIB})

@@ -1,192 +1,166 @@
-// socialhumanoid demo: the main job on the built-in defaults.
+// socialhumanoid demo: the main job end to end on the built-in defaults.
 //
-// Today it runs the stages that exist, on real data: a BEAT2 clip (the shared sample when
-// present, or --motion) and its speech are read and validated, packed into the 333-d frame and
-// normalised, unpacked again (the round-trip error is measured), resampled from 30 to 50 Hz (the
-// robot's reference rate) and put through forward kinematics of the body model; every stage's
-// time and result goes into the report. Later stages (generation, retargeting, rendering) join
-// here as they land.
+// A sentence and an emotion become espeak-ng speech (with the emotion's prosody, as the
+// synthetic corpus speaks it); the shipped generator (models/demo: trained on the tiny
+// synthetic corpus by experiments/tiny-generation/run.sh) turns the speech into full-body
+// motion, one network step per window; the motion is retargeted to the Unitree G1 (50 Hz,
+// GMR-style IK); human and robot are rendered side by side into an MP4 with the speech. Every
+// stage's time goes into the report; the paths are printed at the end.
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 
 #include <CLI/CLI.hpp>
 
-#include "sh/body/forward.h"
 #include "sh/body/model.h"
 #include "sh/core/error.h"
 #include "sh/core/report.h"
 #include "sh/core/runtime.h"
 #include "sh/core/tool.h"
 #include "sh/datasets/beat2.h"
+#include "sh/generate/generator.h"
 #include "sh/io/config.h"
-#include "sh/io/norm_stats.h"
-#include "sh/io/npy.h"
 #include "sh/io/wav.h"
+#include "sh/motion/clip.h"
 #include "sh/motion/frame333.h"
-#include "sh/motion/normalize.h"
-#include "sh/motion/resample.h"
-#include "sh/motion/rotation.h"
+#include "sh/render/video.h"
+#include "sh/retarget/config.h"
+#include "sh/retarget/output.h"
+#include "sh/retarget/retargeter.h"
+#include "sh/robot/load.h"
+#include "sh/speech/tts.h"
+#include "sh/synthetic/corpus.h"
 
 namespace fs = std::filesystem;
-using sh::motion::RowMatrixXd;
 
 namespace {
 
-nlohmann::json defaults() {
-  const std::string shared = sh::shared_dir();
-  const std::string sample = shared.empty() ? "" : shared + "/data/beat2-sample/2_scott_0_1_1";
-  return {
-      {"motion", sample.empty() ? "" : sample + ".npz"},
-      {"audio", sample.empty() ? "" : sample + ".wav"},
-      {"body", ""},
-      {"robot_fps", 50.0},
-      {"out", "out/demo"},
-  };
+struct Options {
+  std::string text = "It is so good to see you again! I have been looking forward to this all week.";
+  std::string emotion = "happiness";
+  int speaker = 2;
+  std::string model = SH_DEMO_MODEL_DIR;
+  std::string voice = "en-us";
+  std::string out = "out/demo";
+  std::string report;
+  double cfg = 1.8;
+  long long seed = 0;
+  int width = 1280, height = 720;
+};
+
+double since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
 
-double max_rotation_error(const RowMatrixXd& a, const RowMatrixXd& b) {
-  const RowMatrixXd ma = sh::motion::axis_angle_to_matrix(a);
-  const RowMatrixXd mb = sh::motion::axis_angle_to_matrix(b);
-  return (ma - mb).cwiseAbs().maxCoeff();
-}
-
-int run(const nlohmann::json& cfg, const std::string& report_path) {
-  sh::init_process();
+int run(const Options& o) {
+  sh::init_process(2);
   sh::Report report("demo");
-  report.config() = cfg;
-  const fs::path out = cfg.at("out").get<std::string>();
-  const std::string motion_path = cfg.at("motion").get<std::string>();
-  if (motion_path.empty()) {
-    throw sh::Error("motion", "no clip given and the shared BEAT2 sample is absent: pass --motion FILE.npz");
+  report.config() = {{"text", o.text}, {"emotion", o.emotion}, {"speaker", o.speaker}, {"model", o.model},
+                     {"voice", o.voice}, {"cfg", o.cfg}, {"seed", o.seed}, {"size", {o.width, o.height}}};
+  const fs::path out = o.out;
+  const int emotion = sh::motion::emotion_from_name(o.emotion);
+  if (emotion < 0) {
+    std::string names;
+    for (int e = 0; e < sh::motion::kNumEmotions; ++e) names += std::string(e ? ", " : "") + sh::motion::emotion_name(e);
+    throw sh::Error("--emotion", "unknown emotion '" + o.emotion + "' (valid: " + names + ")");
   }
+  auto t = std::chrono::steady_clock::now();
+  const sh::generate::Generator generator = sh::generate::Generator::load(o.model);
+  report.add_timing("load_model", since(t));
 
-  sh::motion::Clip clip;
-  {
-    sh::ScopedTimer t(report, "read_motion");
-    clip = sh::datasets::read_beat2_npz(motion_path);
-  }
-  report.inputs()["motion"] = motion_path;
-  report.metrics()["frames"] = clip.frames();
-  report.metrics()["fps"] = clip.fps;
-  report.metrics()["seconds"] = clip.duration_s();
-  report.metrics()["speaker"] = clip.speaker_name;
-  report.metrics()["emotion"] = sh::motion::emotion_name(clip.emotion);
-  std::printf("motion   %s: %d frames at %g fps (%.1f s), speaker %s, emotion %s\n", motion_path.c_str(),
-              clip.frames(), clip.fps, clip.duration_s(), clip.speaker_name.c_str(),
-              sh::motion::emotion_name(clip.emotion));
+  // 1. Speech, with the prosody the synthetic corpus gives this emotion.
+  t = std::chrono::steady_clock::now();
+  sh::speech::SpeechOptions so;
+  so.voice = o.voice;
+  so.prosody = sh::synthetic::emotion_style(emotion).prosody;
+  const sh::speech::Speech speech = sh::speech::synthesize(o.text, so);
+  fs::create_directories(out);
+  const fs::path wav = out / "speech.wav";
+  sh::io::write_wav(wav, speech.audio);
+  const sh::io::Audio audio16 = sh::io::resample(speech.audio, 16000);
+  report.add_timing("speech", since(t));
+  report.metrics()["speech_s"] = speech.audio.duration_s();
 
-  const std::string audio_path = cfg.at("audio").get<std::string>();
-  if (!audio_path.empty()) {
-    sh::ScopedTimer t(report, "read_audio");
-    const sh::io::Audio audio = sh::io::read_wav_16k(audio_path);
-    report.inputs()["audio"] = audio_path;
-    report.metrics()["audio_seconds"] = audio.duration_s();
-    std::printf("audio    %s: %.2f s at %d Hz (motion differs by %+.2f s)\n", audio_path.c_str(),
-                audio.duration_s(), audio.sample_rate, audio.duration_s() - clip.duration_s());
-  }
+  // 2. Motion, window by window.
+  t = std::chrono::steady_clock::now();
+  sh::generate::GenerateOptions go;
+  go.emotion = o.emotion;
+  go.speaker = o.speaker;
+  go.cfg = o.cfg;
+  go.seed = static_cast<uint64_t>(o.seed);
+  const sh::generate::ClipResult gen = sh::generate::generate_clip(generator, audio16.samples, go);
+  const auto decoded = sh::motion::decode_frames(gen.frames);
+  sh::motion::Clip human;
+  human.id = "demo";
+  human.poses = decoded.poses;
+  human.trans = decoded.trans;
+  human.fps = 30.0;
+  human.betas = Eigen::VectorXd::Zero(300);
+  human.emotion = emotion;
+  human.speaker = o.speaker;
+  human.transcript = o.text;
+  const fs::path motion_npz = out / "motion.npz";
+  sh::datasets::write_beat2_npz(motion_npz, human);
+  report.add_timing("generate", since(t));
+  report.metrics()["frames"] = human.frames();
+  report.metrics()["windows"] = gen.stats.windows;
+  report.metrics()["generator"] = generator.describe();
 
-  RowMatrixXd frames;
-  sh::motion::NormStats stats;
-  {
-    sh::ScopedTimer t(report, "encode_333");
-    frames = sh::motion::encode_frames(clip.poses, clip.trans);
-    stats = sh::motion::compute_norm_stats(frames);
-  }
-  const RowMatrixXd normalized = sh::motion::normalize(frames, stats);
-  sh::motion::DecodedFrames back;
-  {
-    sh::ScopedTimer t(report, "decode_333");
-    back = sh::motion::decode_frames(sh::motion::denormalize(normalized, stats),
-                                     {clip.trans(0, 0), clip.trans(0, 2)});
-  }
-  const double rot_err = max_rotation_error(clip.poses, back.poses);
-  const double trans_err = (clip.trans - back.trans).cwiseAbs().maxCoeff();
-  report.metrics()["roundtrip_333_max_matrix_error"] = rot_err;
-  report.metrics()["roundtrip_333_max_trans_error_m"] = trans_err;
-  std::printf("333-d    round trip: rotation matrices within %.2e, translation within %.2e m\n", rot_err,
-              trans_err);
+  // 3. The robot.
+  t = std::chrono::steady_clock::now();
+  const sh::robot::RobotModel robot = sh::robot::load_robot("g1");
+  const sh::body::BodyModel& body = sh::body::standin_body();
+  const sh::retarget::RetargetConfig rc = sh::retarget::load_config();
+  const sh::retarget::ClipResult rt =
+      sh::retarget::retarget_clip(robot, body, human.betas, human.poses, human.trans, human.fps, rc);
+  const fs::path robot_npz = out / "g1.npz";
+  sh::retarget::write_motion_npz(robot_npz, rt.motion, robot);
+  report.add_timing("retarget", since(t));
 
-  const double robot_fps = cfg.at("robot_fps").get<double>();
-  sh::motion::Clip at_robot_rate = clip;
-  {
-    sh::ScopedTimer t(report, "resample");
-    at_robot_rate.poses = sh::motion::resample_axis_angle(clip.poses, clip.fps, robot_fps);
-    at_robot_rate.trans = sh::motion::resample_linear(clip.trans, clip.fps, robot_fps);
-    at_robot_rate.expressions = RowMatrixXd();
-    at_robot_rate.fps = robot_fps;
-  }
+  // 4. The video.
+  t = std::chrono::steady_clock::now();
+  sh::render::FrameOptions fo;
+  fo.width = o.width;
+  fo.height = o.height;
+  const fs::path video = out / "demo.mp4";
+  const sh::render::VideoStats vs = sh::render::render_side_by_side(body, human, robot, rt.motion, wav, video, fo);
+  report.add_timing("render", since(t));
+  report.metrics()["video"] = {{"frames", vs.frames}, {"duration_s", vs.duration_s}, {"frames_per_s", vs.frames_per_s},
+                               {"audio", vs.audio}};
 
-  const std::string body_path = cfg.at("body").get<std::string>();
-  const sh::body::BodyModel model = sh::body::load_body(body_path);
-  RowMatrixXd joints;
-  {
-    sh::ScopedTimer t(report, "fk");
-    joints = sh::body::joint_positions(model, clip.betas, at_robot_rate.poses, at_robot_rate.trans);
+  for (const auto& [name, path] : std::vector<std::pair<std::string, fs::path>>{
+           {"speech", wav}, {"motion", motion_npz}, {"robot", robot_npz}, {"video", video}}) {
+    report.outputs()[name] = path.string();
   }
-  report.inputs()["body"] = model.name;
-  double min_y = 1e9, max_y = -1e9;
-  for (int j = 0; j < sh::motion::kNumJoints; ++j) {
-    min_y = std::min(min_y, joints.col(3 * j + 1).minCoeff());
-    max_y = std::max(max_y, joints.col(3 * j + 1).maxCoeff());
-  }
-  report.metrics()["joint_height_range_m"] = {min_y, max_y};
-  std::printf("FK       %d frames at %g Hz through %s: joints span heights %.2f..%.2f m\n",
-              at_robot_rate.frames(), robot_fps, model.name.c_str(), min_y, max_y);
-
-  {
-    sh::ScopedTimer t(report, "write");
-    fs::create_directories(out);
-    sh::io::NpzMembers f;
-    f["frames"] = sh::io::make_array(normalized, sh::io::DType::kF4);
-    f["origin_xz"] = sh::io::make_vector({clip.trans(0, 0), clip.trans(0, 2)}, sh::io::DType::kF8);
-    f["fps"] = sh::io::make_scalar(clip.fps, sh::io::DType::kF8);
-    f["normalized"] = sh::io::make_scalar(1, sh::io::DType::kBool);
-    sh::io::write_npz(out / "frames_333.npz", f);
-    sh::io::save_norm_stats(out / "norm_stats.npz", stats);
-    sh::datasets::write_beat2_npz(out / "motion_50hz.npz", at_robot_rate);
-    sh::io::NpzMembers j;
-    j["joints"] = sh::io::make_array(std::vector<double>(joints.data(), joints.data() + joints.size()),
-                                     {joints.rows(), sh::motion::kNumJoints, 3}, sh::io::DType::kF4);
-    j["fps"] = sh::io::make_scalar(robot_fps, sh::io::DType::kF8);
-    sh::io::write_npz(out / "joints_50hz.npz", j);
-    sh::io::write_json(out / "config.json", cfg);
-  }
-  for (const char* name : {"frames_333.npz", "norm_stats.npz", "motion_50hz.npz", "joints_50hz.npz", "config.json"}) {
-    report.outputs()[name] = (out / name).string();
-  }
-  const fs::path report_file = report_path.empty() ? out / "report.json" : fs::path(report_path);
+  const fs::path report_file = o.report.empty() ? out / "report.json" : fs::path(o.report);
   report.outputs()["report"] = report_file.string();
+  report.doc()["machine"] = sh::machine_summary();
   report.write(report_file);
-  std::printf("\nwrote %s/{frames_333,norm_stats,motion_50hz,joints_50hz}.npz, config.json\nreport %s\n",
-              out.c_str(), report_file.c_str());
+  std::printf("\"%s\" (%s): %.2f s of speech, %d frames of motion in %d windows, %d robot frames, %d video frames\n",
+              o.text.c_str(), o.emotion.c_str(), speech.audio.duration_s(), human.frames(), gen.stats.windows,
+              static_cast<int>(rt.motion.frames.size()), vs.frames);
+  std::printf("  speech  %s\n  motion  %s\n  robot   %s\n  video   %s\n  report  %s\n", wav.c_str(),
+              motion_npz.c_str(), robot_npz.c_str(), video.c_str(), report_file.c_str());
   return 0;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"The main job on the built-in defaults (see README)"};
-  std::string config_path, report_path, motion, audio, body, out;
-  std::vector<std::string> sets;
-  app.add_option("--config", config_path, "YAML or JSON config (flags override it)");
-  app.add_option("--motion", motion, "BEAT2 npz (default: the shared BEAT2 sample)");
-  app.add_option("--audio", audio, "its speech wav (default: the sample's)");
-  app.add_option("--body", body, "SMPL-X model npz (default: the built-in stand-in)");
-  app.add_option("--out", out, "output folder (default out/demo)");
-  app.add_option("--set", sets, "override a config value: key=value");
-  app.add_option("--report", report_path, "JSON report (default <out>/report.json)");
+  CLI::App app{"The main job end to end: a sentence and an emotion to speech, motion, the G1 and a video"};
+  Options o;
+  app.add_option("--text", o.text, "the sentence to say")->capture_default_str();
+  app.add_option("--emotion", o.emotion, "neutral, happiness, anger, sadness, contempt, surprise, fear, disgust")
+      ->capture_default_str();
+  app.add_option("--speaker", o.speaker, "speaker id of the model (the synthetic corpus has 1 and 2)")->capture_default_str();
+  app.add_option("--model", o.model, "a train-gen run folder")->capture_default_str();
+  app.add_option("--voice", o.voice, "espeak-ng voice")->capture_default_str();
+  app.add_option("--cfg", o.cfg, "guidance scale")->capture_default_str();
+  app.add_option("--seed", o.seed, "noise seed")->capture_default_str();
+  app.add_option("--width", o.width, "video width")->capture_default_str();
+  app.add_option("--height", o.height, "video height")->capture_default_str();
+  app.add_option("--out", o.out, "output folder")->capture_default_str();
+  app.add_option("--report", o.report, "JSON report (default <out>/report.json)");
   CLI11_PARSE(app, argc, argv);
-  return sh::run_tool("socialhumanoid-demo", [&] {
-    nlohmann::json cfg = defaults();
-    if (!config_path.empty()) cfg = sh::io::resolve_config(cfg, config_path, {});
-    if (!motion.empty()) {
-      cfg["motion"] = motion;
-      if (audio.empty()) cfg["audio"] = "";  // the sample's audio belongs to the sample only
-    }
-    if (!audio.empty()) cfg["audio"] = audio;
-    if (!body.empty()) cfg["body"] = body;
-    if (!out.empty()) cfg["out"] = out;
-    sh::io::apply_overrides(cfg, sets);
-    return run(cfg, report_path);
-  });
+  return sh::run_tool("socialhumanoid-demo", [&] { return run(o); });
 }

@@ -1,5 +1,7 @@
 #include "sh/nn/tokenizer.h"
 
+#include <cmath>
+
 #include <algorithm>
 #include <cstring>
 
@@ -74,6 +76,20 @@ RvqTokenizer RvqTokenizer::load(const fs::path& path, const std::string& device)
 const RvqConfig& RvqTokenizer::config() const { return impl_->config; }
 const motion::NormStats& RvqTokenizer::stats() const { return impl_->stats; }
 int64_t RvqTokenizer::step() const { return impl_->step; }
+
+int RvqTokenizer::decoder_radius_tokens() const {
+  // rvq.h's decoder, in token units: Conv1d(3) at the token rate; per upsampling stage s (at
+  // rate 2^s) a Resnet1D (dilated 3-tap convs: radius = the sum of the dilations) and, after
+  // the x2 nearest upsampling, a Conv1d(3) at rate 2^(s+1); two Conv1d(3) at the frame rate.
+  // Nearest upsampling can shift a tap by one sample of the coarser rate: one token of margin.
+  const RvqModelConfig& m = impl_->config.model;
+  int dilations = 0;
+  for (int k = 0, d = 1; k < m.depth; ++k, d *= m.dilation_growth) dilations += d;
+  double r = 1.0;
+  for (int s = 0; s < m.down_t; ++s) r += (dilations + 1.0) / double(1 << s) + 0.5 / double(1 << s);
+  r += 2.0 / double(1 << m.down_t);
+  return static_cast<int>(std::ceil(r)) + 1;
+}
 std::vector<Part> RvqTokenizer::parts() const {
   std::vector<Part> out;
   for (const auto& m : impl_->models) out.push_back(m.first);

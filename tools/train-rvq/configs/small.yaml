@@ -7,13 +7,13 @@ model:
   width: 64
   codebook_size: 128
 train:
-  window: 32
+  window: 64
   stride: 8
-  batch_size: 32
+  batch_size: 16
   lr: 0.001
   warmup_steps: 100
-  max_steps: 1800
-  milestones: [1400]
+  max_steps: 2400
+  milestones: [1900]
   gamma: 0.2
   checkpoint_every: 500
   log_every: 10

@@ -49,6 +49,10 @@ class RvqTokenizer {
   const RvqConfig& config() const;
   const motion::NormStats& stats() const;  // 333-d, of the train split
   int64_t step() const;
+  // How many latent tokens on either side of a token reach its decoded frames (the decoder's
+  // receptive radius, rounded up): decoding a stretch of latents with this much context on
+  // both sides gives the same frames as decoding the whole sequence.
+  int decoder_radius_tokens() const;
   std::vector<motion::Part> parts() const;  // the parts this checkpoint has models for
 
   // Raw (not normalised) T x 333 frames; T is padded to a multiple of 4 by repeating the last

@@ -1,0 +1,306 @@
+// Speed of one-step generation at the paper size on 2 threads (issue 6): the denoiser forward
+// for one 128-frame window (batch 1, condition encoder included), the three paper-size RVQ
+// decodes, the whole one-step window, and the baselines beside it: Shortcut 8 steps, 25 Euler
+// steps of flow matching and ARKODE (adaptive Dormand-Prince) flow matching, each with and
+// without classifier-free guidance (with guidance they run the condition and the null
+// condition as one batch of 2; the iMF net takes the scale as input and needs one forward).
+// Untrained weights: the time per forward does not depend on them (ARKODE's step count does).
+// The last lines printed are a summary with the ratios to the one-step window.
+//   build/bench/bench_gen [--benchmark_filter=Window]
+// Set OMP_WAIT_POLICY=PASSIVE on a machine shared with other jobs.
+#include <sys/resource.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <unistd.h>
+#include <map>
+#include <string>
+
+#include <benchmark/benchmark.h>
+
+#include "sh/core/runtime.h"
+#include "sh/nn/denoiser.h"
+#include "sh/nn/flow.h"
+#include "sh/nn/rvq.h"
+#include "sh/nn/rvq_config.h"
+#include "sh/nn/tokenizer.h"
+
+namespace {
+using namespace sh::nn;
+
+struct Fixture {
+  Fixture() {
+    sh::init_process(2);
+    set_torch_threads(2);
+    torch::manual_seed(0);
+    for (const char* objective : {"imf", "shortcut", "flow"}) {
+      auto j = denoiser_profile("paper");
+      j["objective"] = objective;
+      configs[objective] = parse_denoiser_config(j, "paper");
+      nets.emplace(objective, Denoiser(configs[objective]));
+      nets.at(objective)->eval();
+    }
+    const DenoiserConfig& c = configs["imf"];
+    auto gen = make_generator(1);
+    noise = torch::randn({1, c.parts, c.tokens, c.latent_dim}, gen, torch::kDouble).to(torch::kFloat);
+    seed = torch::randn({1, c.seed_tokens, c.parts, c.latent_dim}, gen, torch::kDouble).to(torch::kFloat);
+    cond.audio = torch::rand({1, c.frames(), c.audio_channels}, gen, torch::kDouble).to(torch::kFloat);
+    cond.emotion = torch::tensor({3}, torch::kLong);
+    cond.speaker = torch::tensor({1}, torch::kLong);
+    const RvqConfig rc = parse_rvq_config(rvq_profile("paper"), "paper");
+    for (auto part : sh::motion::kParts) {
+      decoders.push_back(make_part_model(part, rc.model));
+      decoders.back()->eval();
+    }
+  }
+  std::vector<torch::Tensor> decode(const torch::Tensor& z0) {
+    std::vector<torch::Tensor> out;
+    for (size_t p = 0; p < decoders.size(); ++p) out.push_back(decoders[p]->decode_latent(z0.select(1, p)));
+    return out;
+  }
+  std::map<std::string, DenoiserConfig> configs;
+  std::map<std::string, Denoiser> nets;
+  std::vector<RvqVae> decoders;
+  torch::Tensor noise, seed;
+  Condition cond;
+};
+
+Fixture& fixture() {
+  static Fixture f;
+  return f;
+}
+
+struct Figure {
+  double ms = 0;      // wall clock
+  double cpu_ms = 0;  // process CPU time, all threads: on a machine shared with other jobs the
+                      // wall clock includes waiting for a core, this does not
+  int nfe = 0;
+};
+
+double process_cpu_ms() {
+  rusage u{};
+  getrusage(RUSAGE_SELF, &u);
+  return (u.ru_utime.tv_sec + u.ru_stime.tv_sec) * 1e3 + (u.ru_utime.tv_usec + u.ru_stime.tv_usec) * 1e-3;
+}
+std::map<std::string, Figure>& figures() {
+  static std::map<std::string, Figure> m;
+  return m;
+}
+
+template <typename Fn>
+void timed(benchmark::State& state, const std::string& name, Fn&& fn) {
+  fn();  // warm-up (first-call allocations, thread pool start)
+  double total = 0;
+  int nfe = 0;
+  const double cpu0 = process_cpu_ms();
+  for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
+    nfe = fn();
+    total += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  }
+  const double n = static_cast<double>(state.iterations());
+  figures()[name] = {total / n, (process_cpu_ms() - cpu0) / n, nfe};
+  state.counters["nfe"] = nfe;
+  state.counters["ms"] = total / n;
+  state.counters["cpu_ms"] = figures()[name].cpu_ms;
+}
+
+void BM_DenoiserForward(benchmark::State& state) {
+  auto& f = fixture();
+  auto& net = f.nets.at("imf");
+  const auto& c = f.configs.at("imf");
+  c10::InferenceMode im;
+  const auto t = torch::ones({1}), r = torch::zeros({1}), g = torch::tensor({{1.8, 0.0, 1.0}});
+  timed(state, "denoiser forward", [&] {
+    auto u = net->forward(f.noise, t, r, g, f.seed, f.cond).u;
+    benchmark::DoNotOptimize(u.data_ptr<float>());
+    return 1;
+  });
+  state.SetLabel("paper size, batch 1, " + std::to_string(c.frames()) + " frames, condition encoder included; " +
+                 std::to_string(count_parameters(*net)) + " parameters");
+}
+
+// Where the forward's time goes: the same forward without the cross blocks, and without the
+// spatial-temporal blocks (the differences to the full forward are those blocks' cost).
+void forward_without(benchmark::State& state, const char* key, const std::string& name) {
+  auto& f = fixture();
+  auto j = denoiser_profile("paper");
+  j[key] = 0;
+  torch::manual_seed(0);
+  Denoiser net(parse_denoiser_config(j, "paper"));
+  net->eval();
+  c10::InferenceMode im;
+  const auto t = torch::ones({1}), r = torch::zeros({1}), g = torch::tensor({{1.8, 0.0, 1.0}});
+  timed(state, name, [&] {
+    auto u = net->forward(f.noise, t, r, g, f.seed, f.cond).u;
+    benchmark::DoNotOptimize(u.data_ptr<float>());
+    return 1;
+  });
+}
+void BM_DenoiserForwardNoCross(benchmark::State& s) { forward_without(s, "cross_layers", "forward, 0 cross blocks"); }
+void BM_DenoiserForwardNoSt(benchmark::State& s) { forward_without(s, "st_layers", "forward, 0 ST blocks"); }
+
+void BM_RvqDecodes(benchmark::State& state) {
+  auto& f = fixture();
+  c10::InferenceMode im;
+  timed(state, "3 RVQ decodes", [&] {
+    auto out = f.decode(f.noise);
+    benchmark::DoNotOptimize(out.back().data_ptr<float>());
+    return 0;
+  });
+  state.SetLabel("paper RVQ (width 512, 6 x 1024 codes) x upper, hands, lower on (1, 32, 128)");
+}
+
+void window(benchmark::State& state, const std::string& name, const std::string& objective, const std::string& method,
+            int steps, double cfg) {
+  auto& f = fixture();
+  auto& net = f.nets.at(objective);
+  const auto& c = f.configs.at(objective);
+  SampleOptions o;
+  o.method = method;
+  o.steps = steps;
+  o.cfg = cfg;
+  timed(state, name, [&] {
+    SampleStats s;
+    auto z0 = sample(net, c, f.noise, f.seed, f.cond, o, &s);
+    c10::InferenceMode im;
+    auto out = f.decode(z0);
+    benchmark::DoNotOptimize(out.back().data_ptr<float>());
+    return s.nfe;
+  });
+  state.SetLabel(objective + " net, " + method + ", cfg " + std::to_string(cfg).substr(0, 3) + ", with 3 decodes");
+}
+
+void BM_WindowOneStep(benchmark::State& s) { window(s, "one-step window (iMF)", "imf", "onestep", 1, 1.8); }
+void BM_WindowShortcut8(benchmark::State& s) { window(s, "Shortcut 8 window", "shortcut", "shortcut", 8, 1.0); }
+void BM_WindowShortcut8Cfg(benchmark::State& s) { window(s, "Shortcut 8 window, CFG", "shortcut", "shortcut", 8, 1.8); }
+void BM_WindowEuler25(benchmark::State& s) { window(s, "Euler 25 flow window", "flow", "euler", 25, 1.0); }
+void BM_WindowEuler25Cfg(benchmark::State& s) { window(s, "Euler 25 flow window, CFG", "flow", "euler", 25, 1.8); }
+void BM_WindowArkode(benchmark::State& s) { window(s, "ARKODE flow window", "flow", "arkode", 0, 1.0); }
+
+// The ceiling: the two GEMM shapes that carry most of the denoiser's FLOPs (spatial-temporal
+// MLP: 96 tokens x 256 -> 1024; cross-attention MLP: 32 x 768 -> 3072), as torch::linear
+// (OpenBLAS here) and as oneDNN's mkldnn_linear. GFLOP/s per wall second and per CPU second.
+void gemm(benchmark::State& state, int64_t m, int64_t k, int64_t n, bool mkldnn) {
+  fixture();
+  c10::InferenceMode im;
+  auto x = torch::randn({m, k}), w = torch::randn({n, k}), b = torch::randn({n});
+  const std::string name = std::string(mkldnn ? "oneDNN" : "torch::linear") + " " + std::to_string(m) + "x" +
+                           std::to_string(k) + "x" + std::to_string(n);
+  auto xm = x.to_mkldnn();
+  timed(state, name, [&] {
+    if (mkldnn) {
+      auto y = at::mkldnn_linear(xm, w, b);
+      benchmark::DoNotOptimize(y.defined());
+    } else {
+      auto y = torch::linear(x, w, b);
+      benchmark::DoNotOptimize(y.data_ptr<float>());
+    }
+    return 0;
+  });
+  const double flop = 2.0 * m * k * n;
+  state.counters["GFLOPs_wall"] = flop / (figures()[name].ms * 1e6);
+  state.counters["GFLOPs_cpu"] = flop / (figures()[name].cpu_ms * 1e6);
+}
+void BM_GemmSt(benchmark::State& s) { gemm(s, 96, 256, 1024, false); }
+void BM_GemmCross(benchmark::State& s) { gemm(s, 32, 768, 3072, false); }
+void BM_GemmStOneDnn(benchmark::State& s) { gemm(s, 96, 256, 1024, true); }
+void BM_GemmCrossOneDnn(benchmark::State& s) { gemm(s, 32, 768, 3072, true); }
+BENCHMARK(BM_GemmSt)->Unit(benchmark::kMicrosecond)->UseRealTime()->MinTime(0.5);
+BENCHMARK(BM_GemmCross)->Unit(benchmark::kMicrosecond)->UseRealTime()->MinTime(0.5);
+BENCHMARK(BM_GemmStOneDnn)->Unit(benchmark::kMicrosecond)->UseRealTime()->MinTime(0.5);
+BENCHMARK(BM_GemmCrossOneDnn)->Unit(benchmark::kMicrosecond)->UseRealTime()->MinTime(0.5);
+
+BENCHMARK(BM_DenoiserForward)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK(BM_DenoiserForwardNoCross)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK(BM_DenoiserForwardNoSt)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK(BM_RvqDecodes)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK(BM_WindowOneStep)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK(BM_WindowShortcut8)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK(BM_WindowShortcut8Cfg)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK(BM_WindowEuler25)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK(BM_WindowEuler25Cfg)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK(BM_WindowArkode)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(2);
+
+// One training step (loss, backward, Adam) at batch 64 (the paper's), for planning train-gen:
+// iMF costs a no-grad forward at batch 128 plus a forward-mode-AD forward and its backward;
+// flow matching one forward and backward.
+void train_step(benchmark::State& state, const std::string& profile, const std::string& objective) {
+  fixture();
+  auto j = denoiser_profile(profile);
+  j["objective"] = objective;
+  const DenoiserConfig c = parse_denoiser_config(j, profile);
+  torch::manual_seed(0);
+  Denoiser net(c);
+  net->train();
+  torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(2e-4));
+  const int64_t b = 64;
+  auto g = make_generator(3);
+  FlowBatch batch;
+  batch.x0 = torch::randn({b, c.parts, c.tokens, c.latent_dim}, g, torch::kDouble).to(torch::kFloat);
+  batch.cond.audio = torch::rand({b, c.frames(), c.audio_channels}, g, torch::kDouble).to(torch::kFloat);
+  batch.cond.emotion = torch::randint(-1, c.num_emotions, {b}, g, torch::kLong);
+  batch.cond.speaker = torch::randint(-1, c.num_speakers, {b}, g, torch::kLong);
+  timed(state, "train step " + profile + " " + objective + " b64", [&] {
+    auto res = flow_loss(net, c, batch, g);
+    opt.zero_grad();
+    res.loss.backward();
+    opt.step();
+    return 0;
+  });
+  state.counters["windows_per_s"] = double(b) * 1e3 / figures()["train step " + profile + " " + objective + " b64"].ms;
+}
+void BM_TrainStepCpuImf(benchmark::State& s) { train_step(s, "cpu", "imf"); }
+void BM_TrainStepCpuFlow(benchmark::State& s) { train_step(s, "cpu", "flow"); }
+BENCHMARK(BM_TrainStepCpuImf)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+BENCHMARK(BM_TrainStepCpuFlow)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+
+}  // namespace
+
+// OpenBLAS 0.3.21 does not know this CPU family (Zen 5): unset, OPENBLAS_CORETYPE makes it pick
+// a kernel set by itself. These machines set OPENBLAS_CORETYPE=Haswell (AVX2 kernels; tests and
+// CI keep it, ../shared/reference/stack-feasibility.md), and the benchmark respects whatever is
+// set. Only when it is unset does the benchmark re-execute itself with SkylakeX (AVX-512
+// kernels) if the CPU has the subsets those kernels use; the first line printed says which.
+bool cpu_has_avx512_skylake_subset() {
+  __builtin_cpu_init();
+  return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
+         __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl") &&
+         __builtin_cpu_supports("avx512cd");
+}
+
+int main(int argc, char** argv) {
+  if (!std::getenv("OPENBLAS_CORETYPE") && cpu_has_avx512_skylake_subset()) {
+    setenv("OPENBLAS_CORETYPE", "SkylakeX", 1);
+    execv("/proc/self/exe", argv);  // returns only on failure: then run as is
+  }
+  std::printf("OPENBLAS_CORETYPE=%s\n", std::getenv("OPENBLAS_CORETYPE") ? std::getenv("OPENBLAS_CORETYPE") : "(unset)");
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  const auto& f = figures();
+  const auto base = f.find("one-step window (iMF)");
+  double load[3] = {0, 0, 0};
+  getloadavg(load, 3);
+  std::printf("\nSummary (paper size, %d torch threads, mean per call; load average %.2f %.2f %.2f on %s):\n",
+              torch::get_num_threads(), load[0], load[1], load[2],
+              sh::machine_summary().value("cpu", std::string("?")).c_str());
+  std::printf("  %-28s %11s %15s %4s\n", "", "wall", "CPU all thr.", "NFE");
+  for (const auto& [name, fig] : f) {
+    if (name.rfind("oneDNN", 0) == 0 || name.rfind("torch::linear", 0) == 0) {
+      std::printf("  %-28s %8.3f ms %12.3f ms  (GEMM ceiling check)\n", name.c_str(), fig.ms, fig.cpu_ms);
+      continue;
+    }
+    std::printf("  %-28s %8.2f ms %12.2f ms %4d", name.c_str(), fig.ms, fig.cpu_ms, fig.nfe);
+    if (base != f.end() && name != base->first)
+      std::printf("  = %.2f x one-step window (CPU %.2f x)", fig.ms / base->second.ms, fig.cpu_ms / base->second.cpu_ms);
+    std::printf("\n");
+  }
+  const auto fw = f.find("denoiser forward");
+  if (fw != f.end()) std::printf("  goals: denoiser forward <= 20 ms (%s)", fw->second.ms <= 20 ? "met" : "NOT met");
+  if (base != f.end()) std::printf(", one-step window <= 50 ms (%s)", base->second.ms <= 50 ? "met" : "NOT met");
+  std::printf("\n");
+  return 0;
+}

@@ -1,0 +1,111 @@
+// Speech to full-body motion, window by window (torch-free interface).
+//
+// A Generator is a loaded train-gen run: the denoiser and the frozen tokenizer beside it. It is
+// read-only once loaded. A Stream is one utterance's working state: it takes 16 kHz audio as it
+// arrives and gives motion as soon as a window can be made:
+//   window i covers motion frames [i hop, i hop + W) (W = 128, hop = 112 by default); its first
+//   h = 4 latent tokens are the seed, the last h tokens of window i-1 (for window 0: the latents
+//   of the train-mean pose, a neutral start); one-step sampling z0 = eps - u(eps, t=1, r=0, c)
+//   with the history clamped to the seed; the new tokens join one latent stream, as the
+//   reference concatenates them;
+//   the stream is decoded through the RVQ decoders in chunks, each with the decoders' receptive
+//   radius of latent tokens as context on both sides (the last tokens wait for the next window),
+//   so the chunks equal one decode of the whole stream and meet without a seam;
+//   a window is made once its audio plus a look-ahead of `lookahead_frames` has arrived (the
+//   onset envelope needs ~64 ms after a frame).
+// Audio features of a window are computed from its own samples with a margin on either side, and
+// the whole-clip call runs the same stream, so the two ways give the same motion exactly.
+// Deterministic for (model, audio, options): window i's noise comes from (seed, i).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "sh/motion/types.h"
+
+namespace sh::generate {
+
+struct GenerateOptions {
+  std::string emotion = "neutral";  // a BEAT2 emotion name, or "unknown"
+  int speaker = -1;                 // BEAT2 speaker id (1-30), -1 unknown
+  double cfg = 1.8;                 // guidance scale (the paper's 1.8)
+  double t_min = 0.0, t_max = 1.0;  // guidance interval (an imf model takes it as input)
+  std::string method = "onestep";   // onestep | meanflow_steps | shortcut | euler | arkode (flow.h)
+  int steps = 1;                    // for the multi-step methods
+  uint64_t seed = 0;
+  int hop_frames = 0;               // 0: window - seed span (112 for the paper's 128-frame windows)
+  int lookahead_frames = 15;        // audio needed past a window's end before it is made
+  // Latent tokens of decoder context on each side of a decoded chunk; -1: the decoders'
+  // receptive radius, which makes chunked decoding equal one decode of the whole stream (and
+  // delays frames by that many tokens). Less trades exactness for latency.
+  int decode_context_tokens = -1;
+};
+
+// A chunk of final motion frames (not aligned with the windows: see above).
+struct MotionWindow {
+  int64_t first_frame = 0;       // global index of frames.row(0)
+  motion::RowMatrixXd frames;    // final 333-d frames (raw, not normalised)
+};
+
+struct StreamStats {
+  int windows = 0;
+  int nfe = 0;
+  double features_s = 0, denoise_s = 0, decode_s = 0;
+};
+
+class Generator {
+ public:
+  // `run`: a train-gen run folder (checkpoint.pt and rvq.pt). sh::Error naming the file.
+  static Generator load(const std::filesystem::path& run, const std::string& device = "cpu");
+  Generator(Generator&&) noexcept;
+  Generator& operator=(Generator&&) noexcept;
+  ~Generator();
+
+  int window_frames() const;
+  int seed_frames() const;
+  int64_t step() const;
+  std::vector<std::string> emotions() const;  // the names an emotion option accepts
+  int num_speakers() const;                   // valid speaker ids: 1 .. num_speakers - 1, or -1
+  nlohmann::json describe() const;            // config, step, parameters, tokenizer
+  // sh::Error("--emotion"/"--speaker": ...) naming the valid values.
+  void check(const GenerateOptions& options) const;
+
+  struct Impl;
+  const Impl& impl() const { return *impl_; }
+
+ private:
+  explicit Generator(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+class Stream {
+ public:
+  Stream(const Generator& generator, const GenerateOptions& options);  // check()s the options
+  Stream(Stream&&) noexcept;
+  ~Stream();
+  void push_audio(const float* samples, size_t count);  // 16 kHz mono
+  std::vector<MotionWindow> pull();                       // every window the audio allows now
+  std::vector<MotionWindow> finish();                     // end of speech: the rest, up to its last frame
+  int64_t frames_out() const;
+  const StreamStats& stats() const;
+
+ private:
+  struct State;
+  std::unique_ptr<State> s_;
+};
+
+struct ClipResult {
+  motion::RowMatrixXd frames;  // T x 333, T = the audio's motion frame count
+  StreamStats stats;
+  double seconds = 0;
+};
+// The whole utterance at once: a Stream fed everything, then finished.
+ClipResult generate_clip(const Generator& generator, const std::vector<float>& samples_16k,
+                         const GenerateOptions& options);
+
+}  // namespace sh::generate

@@ -1,0 +1,4 @@
+sh_test(NAME generate DIR ${CMAKE_CURRENT_SOURCE_DIR}
+        DEPS sh::generate sh::nn sh::synthetic sh::datasets sh::audio sh::io sh::motion sh::core)
+# One test runs the tools as a user does.
+add_dependencies(test_generate socialhumanoid socialhumanoid-train-gen socialhumanoid-generate)

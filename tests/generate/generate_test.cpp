@@ -1,0 +1,332 @@
+// The generator's training run (resume equals an uninterrupted run, bad configs refused) and
+// the streaming generator (streaming equals the whole clip, deterministic, emotion matters,
+// clear errors), on a small synthetic corpus with real espeak-ng speech and tiny models.
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <random>
+#include <stdexcept>
+
+#include <gtest/gtest.h>
+
+#include "sh/core/error.h"
+#include "sh/core/files.h"
+#include "sh/body/model.h"
+#include "sh/datasets/beat2.h"
+#include "sh/generate/continuity.h"
+#include "sh/generate/generator.h"
+#include "sh/io/wav.h"
+#include "sh/motion/frame333.h"
+#include "sh/nn/rvq_config.h"
+#include "sh/nn/train.h"
+#include "sh/nn/train_gen.h"
+#include "sh/synthetic/corpus.h"
+#include "sh/testing/testing.h"
+
+namespace sh::generate {
+namespace {
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+struct Fixture {
+  fs::path corpus, rvq, gen;
+};
+
+// 16 clips of 4 s (2 speakers x 8 emotions), a tiny tokenizer and a tiny generator.
+const Fixture& fixture() {
+  static const Fixture f = [] {
+    Fixture k;
+    const fs::path root = sh::testing::temp_dir("generate_fixture");
+    k.corpus = root / "corpus";
+    synthetic::CorpusOptions co;
+    co.out = k.corpus;
+    co.profile = "tiny";
+    co.speakers = 2;
+    co.clip_s = 4.0;
+    co.minutes = 16 * 4.0 / 60.0;
+    co.seed = 5;
+    synthetic::generate_corpus(co);
+    nn::TrainRvqOptions ro;
+    ro.data = k.corpus;
+    ro.out = root / "rvq";
+    ro.config = nn::resolve_rvq_config("", {"train.max_steps=60", "train.seed=2"}, "tiny");
+    ro.show_progress = false;
+    nn::train_rvq(ro);
+    k.rvq = ro.out;
+    nn::TrainGenOptions go;
+    go.data = k.corpus;
+    go.rvq = k.rvq;
+    go.out = root / "gen";
+    go.config = nn::resolve_gen_config("", {"train.max_steps=30", "train.seed=4"}, "tiny");
+    go.show_progress = false;
+    nn::train_gen(go);
+    k.gen = go.out;
+    return k;
+  }();
+  return f;
+}
+
+std::vector<float> speech(const std::string& id) {
+  return io::read_wav_16k(fixture().corpus / "wave16k" / (id + ".wav")).samples;
+}
+
+struct Crash : std::runtime_error {
+  Crash() : std::runtime_error("simulated crash") {}
+};
+
+TEST(TrainGen, ResumedAfterACrashItsLossesEqualAnUninterruptedRun) {
+  const Fixture& f = fixture();
+  const fs::path root = sh::testing::temp_dir("train_gen_resume");
+  nn::TrainGenOptions a;
+  a.data = f.corpus;
+  a.rvq = f.rvq;
+  a.out = root / "a";
+  a.config = nn::resolve_gen_config("", {"train.max_steps=8", "train.checkpoint_every=3", "train.seed=9",
+                                         "train.ema_decay=0.9"},
+                                    "tiny");
+  a.show_progress = false;
+  const nn::TrainGenResult full = nn::train_gen(a);
+  ASSERT_EQ(full.steps.size(), 8u);
+  nn::TrainGenOptions b = a;
+  b.out = root / "b";
+  b.on_step = [](int64_t step, const std::map<std::string, double>&) {
+    if (step == 5) throw Crash();
+  };
+  EXPECT_THROW(nn::train_gen(b), Crash);
+  b.on_step = nullptr;
+  b.rvq.clear();  // a resumed run uses its own copy of the tokenizer
+  const nn::TrainGenResult resumed = nn::train_gen(b);
+  EXPECT_TRUE(resumed.resumed);
+  EXPECT_EQ(resumed.start_step, 3);
+  ASSERT_EQ(resumed.steps.size(), 5u);
+  for (size_t i = 0; i < resumed.steps.size(); ++i) {
+    for (const auto& [key, value] : full.steps[i + 3]) {
+      if (key == "windows_per_s" || key == "elapsed_s") continue;
+      if (std::isnan(value)) continue;
+      EXPECT_EQ(resumed.steps[i].at(key), value) << key << " at step " << full.steps[i + 3].at("step");
+    }
+  }
+  // Another model size on the same run is refused, naming the checkpoint and the key.
+  nn::TrainGenOptions c = a;
+  c.out = b.out;
+  c.config = nn::resolve_gen_config("", {"train.max_steps=10", "model.d_model=48", "train.seed=9"}, "tiny");
+  try {
+    nn::train_gen(c);
+    FAIL() << "expected a config mismatch error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.path(), (b.out / "checkpoint.pt").string());
+    EXPECT_NE(e.problem().find("model.d_model"), std::string::npos) << e.problem();
+  }
+}
+
+TEST(TrainGen, RefusesBadInput) {
+  const Fixture& f = fixture();
+  const fs::path root = sh::testing::temp_dir("train_gen_bad");
+  nn::TrainGenOptions o;
+  o.data = f.corpus;
+  o.rvq = f.rvq;
+  o.out = root / "a";
+  o.show_progress = false;
+  o.config = nn::resolve_gen_config("", {"train.max_steps=1"}, "tiny");
+  o.config["model"]["latent_dim"] = 99;  // the tokenizer's is 16
+  EXPECT_SH_ERROR(nn::train_gen(o), "config", "latent_dim");
+  o.config = nn::resolve_gen_config("", {"train.max_steps=1"}, "tiny");
+  o.config["train"]["batch"] = 3;
+  EXPECT_SH_ERROR(nn::train_gen(o), "config", "unknown key 'train.batch'");
+  o.config = nn::resolve_gen_config("", {"train.max_steps=1"}, "tiny");
+  o.rvq = root / "no-such-run";
+  EXPECT_THROW(nn::train_gen(o), Error);
+  EXPECT_FALSE(fs::exists(o.out / "checkpoint.pt"));
+  // A truncated generator checkpoint is refused by the loader, naming the file.
+  const fs::path bad = root / "bad";
+  fs::create_directories(bad);
+  const std::string bytes = read_file(f.gen / "checkpoint.pt");
+  write_file_atomic(bad / "checkpoint.pt", bytes.substr(0, bytes.size() / 2));
+  fs::copy_file(f.gen / "rvq.pt", bad / "rvq.pt");
+  EXPECT_SH_ERROR(Generator::load(bad), (bad / "checkpoint.pt").string(), "not a readable checkpoint");
+  // An RVQ checkpoint is not a generator.
+  EXPECT_SH_ERROR(Generator::load(f.rvq / "checkpoint.pt"), (f.rvq / "checkpoint.pt").string(), "format");
+}
+
+TEST(Generate, StreamingInChunksEqualsTheWholeClip) {
+  const Generator g = Generator::load(fixture().gen);
+  const std::vector<float> samples = speech("1_alex_0_73_73");
+  GenerateOptions o;
+  o.emotion = "anger";
+  o.speaker = 1;
+  o.seed = 3;
+  const ClipResult whole = generate_clip(g, samples, o);
+  const int64_t frames = static_cast<int64_t>(samples.size()) * 30 / 16000;
+  ASSERT_EQ(whole.frames.rows(), frames);
+  EXPECT_TRUE(whole.frames.allFinite());
+  EXPECT_GT(whole.stats.windows, 3);
+
+  Stream s(g, o);
+  std::mt19937 rng(1);
+  motion::RowMatrixXd streamed(frames, motion::kFrameDims);
+  int64_t filled = 0;
+  size_t pos = 0;
+  auto take = [&](const std::vector<MotionWindow>& ws) {
+    for (const auto& w : ws) {
+      ASSERT_EQ(w.first_frame, filled) << "windows come in order, without gaps";
+      streamed.middleRows(w.first_frame, w.frames.rows()) = w.frames;
+      filled += w.frames.rows();
+    }
+  };
+  int pulls_with_motion = 0;
+  while (pos < samples.size()) {
+    const size_t n = std::min(samples.size() - pos, size_t(std::uniform_int_distribution<int>(100, 4000)(rng)));
+    s.push_audio(samples.data() + pos, n);
+    pos += n;
+    const auto ws = s.pull();
+    pulls_with_motion += !ws.empty();
+    take(ws);
+  }
+  take(s.finish());
+  EXPECT_EQ(filled, frames);
+  EXPECT_GT(pulls_with_motion, 1) << "motion arrives while the speech does";
+  EXPECT_EQ((streamed - whole.frames).cwiseAbs().maxCoeff(), 0.0);
+}
+
+TEST(Generate, ChunkedDecodingEqualsOneDecodeOfTheWholeStream) {
+  // With the decoders' receptive radius as context, decoding the latent stream in chunks gives
+  // the frames one decode of the whole stream gives (a context of 10^6 tokens holds every
+  // frame back until the end: a single decode).
+  const Generator g = Generator::load(fixture().gen);
+  const std::vector<float> samples = speech("2_bea_0_65_65");
+  GenerateOptions o;
+  o.emotion = "happiness";
+  const auto chunked = generate_clip(g, samples, o).frames;
+  GenerateOptions single = o;
+  single.decode_context_tokens = 1000000;
+  const auto whole = generate_clip(g, samples, single).frames;
+  ASSERT_EQ(chunked.rows(), whole.rows());
+  Eigen::Index worst = 0;
+  const double diff = (chunked - whole).rowwise().lpNorm<Eigen::Infinity>().maxCoeff(&worst);
+  EXPECT_LT(diff, 1e-4) << "worst frame " << worst;
+}
+
+TEST(Generate, DeterministicForASeedAndTheConditionMatters) {
+  const Generator g = Generator::load(fixture().gen);
+  const std::vector<float> samples = speech("2_bea_0_81_81");
+  GenerateOptions o;
+  o.emotion = "sadness";
+  o.seed = 1;
+  const auto a = generate_clip(g, samples, o).frames;
+  const auto b = generate_clip(g, samples, o).frames;
+  EXPECT_EQ((a - b).cwiseAbs().maxCoeff(), 0.0);
+  GenerateOptions other_seed = o;
+  other_seed.seed = 2;
+  EXPECT_GT((generate_clip(g, samples, other_seed).frames - a).cwiseAbs().maxCoeff(), 1e-4);
+  GenerateOptions angry = o;
+  angry.emotion = "anger";
+  EXPECT_GT((generate_clip(g, samples, angry).frames - a).cwiseAbs().maxCoeff(), 1e-4);
+  // Every sampler of flow.h runs through the same stream.
+  for (const char* method : {"meanflow_steps", "euler", "shortcut"}) {
+    GenerateOptions m = o;
+    m.method = method;
+    m.steps = 2;
+    const ClipResult r = generate_clip(g, samples, m);
+    EXPECT_TRUE(r.frames.allFinite()) << method;
+    EXPECT_EQ(r.stats.nfe, 2 * r.stats.windows) << method;
+  }
+}
+
+double rss_mb() {
+  long pages = 0, resident = 0;
+  std::FILE* f = std::fopen("/proc/self/statm", "r");
+  if (!f) return 0;
+  if (std::fscanf(f, "%ld %ld", &pages, &resident) != 2) resident = 0;
+  std::fclose(f);
+  return resident * 4096.0 / (1024.0 * 1024.0);
+}
+
+TEST(Generate, TenMinutesOfSpeechStreamContinuouslyInFlatMemory) {
+  // Ten minutes of the corpus' speech end to end, fed in 0.5 s chunks; the motion is measured
+  // as it comes (seams against in-window speeds) and not kept.
+  const Generator g = Generator::load(fixture().gen);
+  std::vector<float> clipped;
+  for (const auto& e : datasets::scan_beat2(fixture().corpus).clips) {
+    const auto a = io::read_wav_16k(e.audio).samples;
+    clipped.insert(clipped.end(), a.begin(), a.end());
+  }
+  const size_t total = 600 * 16000;
+  GenerateOptions o;
+  o.emotion = "happiness";
+  Stream s(g, o);
+  const int hop = g.window_frames() - g.seed_frames();
+  ContinuityMeter meter(body::standin_body(), hop, g.seed_frames());
+  std::vector<float> chunk(8000);
+  double rss_after_minute = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (size_t pos = 0; pos < total; pos += chunk.size()) {
+    for (size_t k = 0; k < chunk.size(); ++k) chunk[k] = clipped[(pos + k) % clipped.size()];
+    s.push_audio(chunk.data(), chunk.size());
+    for (const auto& w : s.pull()) meter.add(w);
+    if (rss_after_minute == 0 && pos >= 60 * 16000) rss_after_minute = rss_mb();
+  }
+  for (const auto& w : s.finish()) meter.add(w);
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double rss_end = rss_mb();
+  const ContinuityResult r = meter.result();
+  std::printf("10 min of speech: %lld frames, %d windows; worst window join %.3f m/s at frame %lld (%d joins), "
+              "worst decode seam %.3f m/s at frame %lld (%d chunks); other steps p99 %.3f m/s (max %.3f, mean %.3f); "
+              "RSS %.1f MB after 1 min, %.1f MB at the end; %.1f s, %.1fx real time\n",
+              static_cast<long long>(s.frames_out()), s.stats().windows, r.worst_join_speed,
+              static_cast<long long>(r.worst_join_frame), r.joins, r.worst_chunk_speed,
+              static_cast<long long>(r.worst_chunk_frame), r.chunks, r.p99_inside, r.max_inside, r.mean_inside,
+              rss_after_minute, rss_end, seconds, 600.0 / seconds);
+  EXPECT_EQ(s.frames_out(), 18000);
+  EXPECT_GT(r.chunks, 100);
+  // That decoding in chunks adds no seam is exact (ChunkedDecodingEqualsOneDecodeOfTheWholeStream);
+  // whether the denoiser continues its seed smoothly (the joins) is the trained model's
+  // property: this test's model trained for 30 steps. docs/generation.md has a trained one's.
+  EXPECT_LT(rss_end - rss_after_minute, 8.0) << "the stream keeps only what later windows need";
+}
+
+TEST(Generate, AnExportedRunGeneratesTheSameMotionAndIsSmaller) {
+  const fs::path out = sh::testing::temp_dir("generate_export") / "run";
+  nn::export_gen_run(fixture().gen, out);
+  EXPECT_LT(fs::file_size(out / "checkpoint.pt"), fs::file_size(fixture().gen / "checkpoint.pt") / 2);
+  EXPECT_LT(fs::file_size(out / "rvq.pt"), fs::file_size(fixture().gen / "rvq.pt") / 2);
+  const std::vector<float> samples = speech("1_alex_0_81_81");
+  GenerateOptions o;
+  o.emotion = "sadness";
+  const auto a = generate_clip(Generator::load(fixture().gen), samples, o).frames;
+  const auto b = generate_clip(Generator::load(out), samples, o).frames;
+  EXPECT_EQ((a - b).cwiseAbs().maxCoeff(), 0.0);
+}
+
+TEST(Generate, UnknownEmotionOrSpeakerNamesTheValidOnes) {
+  const Generator g = Generator::load(fixture().gen);
+  GenerateOptions o;
+  o.emotion = "angry";
+  EXPECT_SH_ERROR(Stream(g, o), "--emotion", "valid: neutral, happiness, anger");
+  o.emotion = "Anger";  // case does not matter
+  EXPECT_NO_THROW(Stream(g, o));
+  o.speaker = 31;
+  EXPECT_SH_ERROR(Stream(g, o), "--speaker", "valid: 1-30");
+}
+
+TEST(GenerateTool, WritesABeat2NpzAndAReport) {
+  const Fixture& f = fixture();
+  const fs::path out = sh::testing::temp_dir("generate_tool");
+  const fs::path wav = f.corpus / "wave16k" / "1_alex_0_1_1.wav";
+  auto r = sh::testing::run_tool("socialhumanoid-generate",
+                                 {"--model", f.gen.string(), "--audio", wav.string(), "--emotion", "happiness",
+                                  "--speaker", "1", "--out", (out / "m.npz").string(), "--report",
+                                  (out / "r.json").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json rep = json::parse(read_file(out / "r.json"));
+  EXPECT_EQ(rep["metrics"]["frames"].get<int64_t>(), int64_t(io::read_wav_16k(wav).samples.size()) * 30 / 16000);
+  EXPECT_GT(rep["metrics"]["real_time_factor"].get<double>(), 1.0);
+  r = sh::testing::run_tool("socialhumanoid-generate", {"--model", f.gen.string(), "--audio", wav.string(),
+                                                        "--emotion", "bored", "--out", (out / "x.npz").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("unknown emotion 'bored'"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out / "x.npz"));
+}
+
+}  // namespace
+}  // namespace sh::generate

@@ -1,0 +1,396 @@
+// The denoiser (shapes, ablations, conditions), its config, the exact JVP against central finite
+// differences, the four objectives (a few steps reduce the loss) and the samplers.
+#include <cmath>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "sh/core/error.h"
+#include "sh/nn/denoiser.h"
+#include "sh/nn/denoiser_config.h"
+#include "sh/nn/flow.h"
+
+namespace sh::nn {
+namespace {
+
+DenoiserConfig tiny(const nlohmann::json& overrides = nlohmann::json::object()) {
+  auto j = denoiser_profile("tiny");
+  j.merge_patch(overrides);
+  return parse_denoiser_config(j, "tiny");
+}
+
+struct Inputs {
+  torch::Tensor z, t, r, g, seed;
+  Condition cond;
+};
+
+Inputs inputs(const DenoiserConfig& c, int64_t b, uint64_t s = 0, torch::ScalarType dt = torch::kFloat) {
+  auto gen = make_generator(s);
+  Inputs in;
+  const auto o = torch::TensorOptions().dtype(torch::kDouble);
+  in.z = torch::randn({b, c.parts, c.tokens, c.latent_dim}, gen, o).to(dt);
+  in.t = (0.2 + 0.7 * torch::rand({b}, gen, o)).to(dt);
+  in.r = in.t * torch::rand({b}, gen, o).to(dt);
+  in.g = torch::stack({1 + torch::rand({b}, gen, o), 0.5 * torch::rand({b}, gen, o), 0.5 + 0.5 * torch::rand({b}, gen, o)}, 1)
+             .to(dt);
+  in.seed = torch::randn({b, c.seed_tokens, c.parts, c.latent_dim}, gen, o).to(dt);
+  in.cond.audio = torch::rand({b, c.frames(), c.audio_channels}, gen, o).to(dt);
+  in.cond.emotion = torch::arange(b, torch::kLong) % c.num_emotions;
+  in.cond.speaker = torch::full({b}, -1, torch::kLong);
+  return in;
+}
+
+DenoiserOutput run(Denoiser& net, const Inputs& in) { return net->forward(in.z, in.t, in.r, in.g, in.seed, in.cond); }
+
+double max_diff(const torch::Tensor& a, const torch::Tensor& b) { return (a - b).abs().max().item<double>(); }
+
+// The t - r embedding starts at zero; give it weight so the JVP test sees that path too.
+void randomise_zero_inits(Denoiser& net) {
+  torch::NoGradGuard g;
+  net->time_h->weight.normal_(0, 0.2);
+}
+
+TEST(DenoiserConfig, ProfilesParseAndRoundTrip) {
+  for (const auto& name : denoiser_profiles()) {
+    const DenoiserConfig c = parse_denoiser_config(denoiser_profile(name), name);
+    EXPECT_EQ(c.profile, name);
+    EXPECT_EQ(to_json(parse_denoiser_config(to_json(c), name)), to_json(c));
+  }
+  const DenoiserConfig p = parse_denoiser_config(denoiser_profile("paper"), "paper");
+  EXPECT_EQ(p.d_model, 256);
+  EXPECT_EQ(p.ff, 1024);
+  EXPECT_EQ(p.cross_layers, 3);
+  EXPECT_EQ(p.st_layers, 8);
+  EXPECT_EQ(p.heads, 4);
+  EXPECT_EQ(p.tokens, 32);
+  EXPECT_EQ(p.seed_tokens, 4);
+  EXPECT_EQ(p.objective, "imf");
+  EXPECT_EQ(p.resolved_time_sampler(), "uniform");
+  EXPECT_THROW(denoiser_profile("huge"), std::invalid_argument);
+}
+
+TEST(DenoiserConfig, RejectsUnknownKeysAndBadValuesNamingTheKey) {
+  const auto expect_error = [](const nlohmann::json& patch, const std::string& word) {
+    auto j = denoiser_profile("tiny");
+    j.merge_patch(patch);
+    try {
+      parse_denoiser_config(j, "cfg.yaml");
+      FAIL() << "accepted " << patch.dump();
+    } catch (const Error& e) {
+      EXPECT_EQ(e.path(), "cfg.yaml");
+      EXPECT_NE(e.problem().find(word), std::string::npos) << e.what();
+    }
+  };
+  expect_error({{"d_modle", 64}}, "d_modle");
+  expect_error({{"objective", "ddpm"}}, "objective");
+  expect_error({{"heads", 3}}, "d_model");
+  expect_error({{"seed_tokens", 8}}, "seed_tokens");
+  expect_error({{"delta_max", 0.0}}, "delta_max");
+  expect_error({{"t_min_range", {0.6, 0.4}}}, "t_min_range");
+  expect_error({{"jvp_tangent", "x"}}, "jvp_tangent");
+  expect_error({{"tokens", "many"}}, "tokens");
+  expect_error({{"profile", "huge"}}, "huge");
+}
+
+TEST(Denoiser, OutputShapesAndInputChecks) {
+  torch::manual_seed(0);
+  const DenoiserConfig c = tiny();
+  Denoiser net(c);
+  auto in = inputs(c, 3);
+  auto out = run(net, in);
+  EXPECT_EQ(out.u.sizes(), in.z.sizes());
+  EXPECT_EQ(out.v.sizes(), in.z.sizes());
+  EXPECT_TRUE(torch::isfinite(out.u).all().item<bool>());
+  EXPECT_GT(max_diff(out.u, out.v), 1e-4);  // two heads
+  auto bad = in;
+  bad.z = in.z.narrow(2, 0, c.tokens - 1);
+  EXPECT_THROW(run(net, bad), std::invalid_argument);
+  bad = in;
+  bad.cond.audio = in.cond.audio.narrow(1, 0, c.frames() - 1);
+  EXPECT_THROW(run(net, bad), std::invalid_argument);
+  bad = in;
+  bad.cond.emotion = torch::full({3}, c.num_emotions, torch::kLong);
+  EXPECT_THROW(run(net, bad), std::invalid_argument);
+  // The paper size: about the reference's 30 M parameters less its 3.4 M word embedding and
+  // its large audio encoder.
+  Denoiser paper(parse_denoiser_config(denoiser_profile("paper"), "paper"));
+  const int64_t n = count_parameters(*paper);
+  EXPECT_GT(n, 15'000'000);
+  EXPECT_LT(n, 40'000'000);
+}
+
+TEST(Denoiser, AblationsRemoveTheirBlocks) {
+  torch::manual_seed(0);
+  Denoiser full(tiny());
+  const int64_t n = count_parameters(*full);
+  for (const char* key : {"temporal_attention", "spatial_attention", "affect_condition"}) {
+    torch::manual_seed(0);
+    Denoiser ablated(tiny({{key, false}}));
+    EXPECT_LT(count_parameters(*ablated), n) << key;
+  }
+}
+
+TEST(Denoiser, ConditionsAndGuidanceChangeTheOutput) {
+  torch::manual_seed(0);
+  const DenoiserConfig c = tiny();
+  Denoiser net(c);
+  randomise_zero_inits(net);
+  net->eval();
+  torch::NoGradGuard ng;
+  auto in = inputs(c, 2);
+  const auto base = run(net, in).u;
+  EXPECT_EQ(max_diff(run(net, in).u, base), 0.0);  // eval is deterministic
+
+  auto other = in;
+  other.cond.emotion = (in.cond.emotion + 3) % c.num_emotions;
+  EXPECT_GT(max_diff(run(net, other).u, base), 1e-5) << "emotion";
+  other = in;
+  other.cond.speaker = torch::full({2}, 5, torch::kLong);
+  EXPECT_GT(max_diff(run(net, other).u, base), 1e-5) << "speaker";
+  other = in;
+  other.cond.audio = torch::rand_like(in.cond.audio);
+  EXPECT_GT(max_diff(run(net, other).u, base), 1e-5) << "audio";
+  other = in;
+  other.g.select(1, 0).fill_(2.0);
+  EXPECT_GT(max_diff(run(net, other).u, base), 1e-5) << "guidance";
+  other = in;
+  other.seed = torch::randn_like(in.seed);
+  EXPECT_GT(max_diff(run(net, other).u, base), 1e-5) << "seed";
+  other = in;
+  other.r = in.t.clone();
+  EXPECT_GT(max_diff(run(net, other).u, base), 1e-5) << "interval t - r";
+
+  // Dropped condition: the null sequence, whatever the audio and labels.
+  auto dropped = in;
+  dropped.cond.keep = torch::tensor({false, true});
+  auto d1 = run(net, dropped).u;
+  dropped.cond.audio = torch::rand_like(in.cond.audio);
+  dropped.cond.emotion = torch::tensor({5, 1}, torch::kLong);
+  auto d2 = run(net, dropped).u;
+  EXPECT_LT(max_diff(d1[0], d2[0]), 1e-6);
+  EXPECT_GT(max_diff(d1[1], d2[1]), 1e-5);
+  EXPECT_GT(max_diff(d1[0], base[0]), 1e-5);
+
+  // Without the affective condition, emotion and speaker do nothing.
+  torch::manual_seed(0);
+  Denoiser plain(tiny({{"affect_condition", false}}));
+  plain->eval();
+  other = in;
+  other.cond.emotion = (in.cond.emotion + 3) % c.num_emotions;
+  EXPECT_EQ(max_diff(run(plain, other).u, run(plain, in).u), 0.0);
+}
+
+// The JVP of u along (tz, tt) against central differences, in double precision.
+void check_jvp(const DenoiserConfig& c, int64_t b) {
+  torch::manual_seed(1);
+  Denoiser net(c);
+  randomise_zero_inits(net);
+  net->to(torch::kDouble);
+  net->eval();
+  auto in = inputs(c, b, 3, torch::kDouble);
+  auto gen = make_generator(9);
+  auto tz = torch::randn(in.z.sizes(), gen, torch::kDouble);
+  auto tt = torch::rand({b}, gen, torch::kDouble) + 0.5;
+  auto j = denoiser_jvp(net, in.z, in.t, in.r, in.g, in.seed, in.cond, tz, tt);
+  torch::NoGradGuard ng;
+  const double h = 1e-5;
+  auto plus = net->forward(in.z + h * tz, in.t + h * tt, in.r, in.g, in.seed, in.cond).u;
+  auto minus = net->forward(in.z - h * tz, in.t - h * tt, in.r, in.g, in.seed, in.cond).u;
+  auto fd = (plus - minus) / (2 * h);
+  const double rel = ((j.du - fd).norm() / fd.norm()).item<double>();
+  EXPECT_LT(rel, 1e-3) << c.profile;
+  EXPECT_LT(rel, 1e-6) << c.profile << " (double precision should do far better than the goal)";
+  EXPECT_GT(fd.norm().item<double>(), 1e-3);
+  // The primal of the dual forward is the ordinary forward.
+  auto u = net->forward(in.z, in.t, in.r, in.g, in.seed, in.cond).u;
+  EXPECT_LT(max_diff(j.u.detach(), u), 1e-10);
+  // The t path alone: d/dt with tz = 0.
+  auto jt = denoiser_jvp(net, in.z, in.t, in.r, in.g, in.seed, in.cond, torch::zeros_like(tz), tt);
+  auto fdt = (net->forward(in.z, in.t + h * tt, in.r, in.g, in.seed, in.cond).u -
+              net->forward(in.z, in.t - h * tt, in.r, in.g, in.seed, in.cond).u) /
+             (2 * h);
+  EXPECT_LT(((jt.du - fdt).norm() / fdt.norm()).item<double>(), 1e-3) << c.profile << " t only";
+  std::printf("JVP vs central differences (%s): relative error %.3g (z and t), |du| %.3g\n", c.profile.c_str(),
+              rel, fd.norm().item<double>());
+}
+
+TEST(Jvp, EqualsCentralDifferencesTiny) { check_jvp(tiny(), 3); }
+
+TEST(Jvp, EqualsCentralDifferencesPaperSize) {
+  check_jvp(parse_denoiser_config(denoiser_profile("paper"), "paper"), 1);
+}
+
+TEST(Jvp, PrimalKeepsItsGradient) {
+  // The loss backpropagates through the dual forward's u: its parameter gradient must equal the
+  // ordinary forward's.
+  torch::manual_seed(2);
+  const DenoiserConfig c = tiny();
+  Denoiser net(c);
+  randomise_zero_inits(net);
+  net->eval();
+  auto in = inputs(c, 2);
+  auto j = denoiser_jvp(net, in.z, in.t, in.r, in.g, in.seed, in.cond, torch::randn_like(in.z), torch::ones_like(in.t));
+  EXPECT_FALSE(j.du.requires_grad());
+  (j.u.pow(2).sum() + j.v.sum()).backward();
+  std::vector<torch::Tensor> g1;
+  for (auto& p : net->parameters()) g1.push_back(p.grad().defined() ? p.grad().clone() : torch::Tensor());
+  net->zero_grad();
+  auto out = run(net, in);
+  (out.u.pow(2).sum() + out.v.sum()).backward();
+  auto params = net->parameters();
+  int compared = 0;
+  for (size_t i = 0; i < params.size(); ++i) {
+    ASSERT_EQ(params[i].grad().defined(), g1[i].defined()) << i;  // null_cond is unused here
+    if (!g1[i].defined()) continue;
+    EXPECT_LT(max_diff(params[i].grad(), g1[i]), 1e-4) << i;
+    ++compared;
+  }
+  EXPECT_GE(compared, static_cast<int>(params.size()) - 1);
+}
+
+// A few Adam steps on one fixed batch (same noise and times each step) lower each objective's
+// loss.
+void check_objective_learns(const std::string& objective) {
+  torch::manual_seed(3);
+  const DenoiserConfig c = tiny({{"objective", objective}, {"drop_path", 0.0}, {"cond_dropout", 0.0}});
+  Denoiser net(c);
+  net->train();
+  auto in = inputs(c, 8, 4);
+  FlowBatch batch{in.z * 0.5, in.cond};
+  torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(2e-3));
+  double first = 0, last = 0;
+  std::string key = objective == "shortcut" ? "mse_fm" : "mse_u";
+  double first_key = 0, last_key = 0;
+  const int steps = 40;
+  for (int i = 0; i < steps; ++i) {
+    auto gen = make_generator(11);
+    auto res = flow_loss(net, c, batch, gen);
+    ASSERT_TRUE(std::isfinite(res.scalars.at("loss"))) << objective;
+    if (i == 0) first = res.scalars.at("loss"), first_key = res.scalars.at(key);
+    last = res.scalars.at("loss");
+    last_key = res.scalars.at(key);
+    opt.zero_grad();
+    res.loss.backward();
+    opt.step();
+  }
+  // The reported loss is adaptively weighted, L / (L + 0.01): near 1 while L >> 0.01, so it only
+  // has to fall; the plain MSE has to fall by a fifth.
+  EXPECT_LT(last, first) << objective;
+  EXPECT_LT(last_key, 0.8 * first_key) << objective << " " << key;
+  std::printf("%s: loss %.4f -> %.4f, %s %.4f -> %.4f in %d steps\n", objective.c_str(), first, last, key.c_str(),
+              first_key, last_key, steps);
+}
+
+TEST(Objectives, ImprovedMeanFlowLearns) { check_objective_learns("imf"); }
+TEST(Objectives, MeanFlowLearns) { check_objective_learns("meanflow"); }
+TEST(Objectives, ShortcutLearns) { check_objective_learns("shortcut"); }
+TEST(Objectives, FlowMatchingLearns) { check_objective_learns("flow"); }
+
+TEST(Objectives, SeedPositionsDoNotEnterTheLoss) {
+  // With no attention, no cross-attention and no seed embedding every token is processed on its
+  // own, so the loss's gradient at the seed positions of x0 is zero exactly when the seed
+  // positions are masked out of the loss.
+  for (const std::string objective : {"imf", "meanflow", "shortcut", "flow"}) {
+    torch::manual_seed(5);
+    const DenoiserConfig c = tiny({{"drop_path", 0.0},
+                                   {"objective", objective},
+                                   {"temporal_attention", false},
+                                   {"spatial_attention", false},
+                                   {"cross_layers", 0}});
+    Denoiser net(c);
+    {
+      torch::NoGradGuard g;
+      net->seed_proj->weight.zero_();
+    }
+    auto in = inputs(c, 4, 6);
+    auto x0 = in.z.clone().requires_grad_(true);
+    FlowBatch batch{x0, in.cond};
+    auto gen = make_generator(1);
+    flow_loss(net, c, batch, gen).loss.backward();
+    const auto gseed = x0.grad().narrow(2, 0, c.seed_tokens).abs().max().item<double>();
+    const auto grest = x0.grad().narrow(2, c.seed_tokens, c.tokens - c.seed_tokens).abs().max().item<double>();
+    EXPECT_EQ(gseed, 0.0) << objective;
+    EXPECT_GT(grest, 0.0) << objective;
+  }
+}
+
+TEST(Samplers, DeterministicClampedAndCounted) {
+  torch::manual_seed(7);
+  for (const std::string objective : {"imf", "flow"}) {
+    const DenoiserConfig c = tiny({{"objective", objective}});
+    Denoiser net(c);
+    auto in = inputs(c, 2, 8);
+    struct Case {
+      std::string method;
+      int steps, nfe;
+    };
+    for (const Case& k : {Case{"onestep", 1, 1}, Case{"meanflow_steps", 2, 2}, Case{"shortcut", 8, 8},
+                          Case{"euler", 25, 25}, Case{"arkode", 0, -1}}) {
+      SampleOptions o;
+      o.method = k.method;
+      o.steps = k.steps;
+      SampleStats s1, s2;
+      auto a = sample(net, c, in.z, in.seed, in.cond, o, &s1);
+      auto b = sample(net, c, in.z, in.seed, in.cond, o, &s2);
+      EXPECT_EQ(max_diff(a, b), 0.0) << k.method;
+      EXPECT_EQ(a.sizes(), in.z.sizes());
+      EXPECT_EQ(max_diff(a.narrow(2, 0, c.seed_tokens), in.seed.permute({0, 2, 1, 3})), 0.0) << k.method;
+      EXPECT_GT(max_diff(a.narrow(2, c.seed_tokens, c.tokens - c.seed_tokens),
+                         in.z.narrow(2, c.seed_tokens, c.tokens - c.seed_tokens)),
+                1e-3);
+      if (k.nfe > 0) EXPECT_EQ(s1.nfe, k.nfe) << k.method;
+      else EXPECT_GE(s1.nfe, 6) << k.method;  // at least one Dormand-Prince step
+      EXPECT_EQ(s1.nfe, s2.nfe);
+    }
+    // The guidance scale changes the one-step result (input for imf, CFG pair otherwise).
+    SampleOptions o1, o2;
+    o2.cfg = 1.0;
+    EXPECT_GT(max_diff(sample(net, c, in.z, in.seed, in.cond, o1), sample(net, c, in.z, in.seed, in.cond, o2)), 1e-5)
+        << objective;
+    EXPECT_THROW(
+        [&] {
+          SampleOptions bad;
+          bad.method = "rk4";
+          sample(net, c, in.z, in.seed, in.cond, bad);
+        }(),
+        std::invalid_argument);
+  }
+}
+
+TEST(Samplers, OneStepIsNoiseMinusU) {
+  torch::manual_seed(8);
+  const DenoiserConfig c = tiny();
+  Denoiser net(c);
+  auto in = inputs(c, 2, 9);
+  SampleOptions o;
+  o.cfg = 1.5;
+  o.t_min = 0.1;
+  o.t_max = 0.9;
+  auto z0 = sample(net, c, in.z, in.seed, in.cond, o);
+  torch::NoGradGuard g;
+  auto guid = torch::tensor({1.5, 0.1, 0.9}).repeat({2, 1});
+  auto u = net->forward(in.z, torch::ones({2}), torch::zeros({2}), guid, in.seed, in.cond).u;
+  auto want = in.z - u;
+  EXPECT_LT(max_diff(z0.narrow(2, c.seed_tokens, c.tokens - c.seed_tokens),
+                     want.narrow(2, c.seed_tokens, c.tokens - c.seed_tokens)),
+            1e-5);
+}
+
+TEST(Samplers, ArkodeIntegratesALinearFieldExactly) {
+  // dz/dt = a z from t = 1 to 0: z(0) = z(1) exp(-a), per element rates a.
+  auto z1 = torch::randn({2, 3, 4, 5}, torch::kFloat);
+  auto a = torch::linspace(-2, 2, z1.numel()).view(z1.sizes());
+  SampleStats s;
+  auto z0 = integrate_arkode([&](const torch::Tensor& z, double) { return a * z; }, z1, 1.0, 0.0, 1e-7, 1e-9, &s);
+  auto want = z1 * torch::exp(-a);
+  EXPECT_LT(max_diff(z0, want), 1e-5);
+  EXPECT_GT(s.nfe, 6);
+  EXPECT_GT(s.steps, 1);
+  // A time-dependent field: dz/dt = 2 t -> z(0) = z(1) - 1.
+  auto z0b = integrate_arkode([&](const torch::Tensor& z, double t) { return torch::full_like(z, 2 * t); }, z1, 1.0,
+                              0.0, 1e-6, 1e-8);
+  EXPECT_LT(max_diff(z0b, z1 - 1), 1e-5);
+}
+
+}  // namespace
+}  // namespace sh::nn

@@ -1,0 +1,87 @@
+// socialhumanoid generate: speech (+ emotion, speaker) to full-body motion as a BEAT2 npz,
+// window by window through a trained generator (sh/generate/generator.h).
+#include <cstdio>
+#include <filesystem>
+
+#include <CLI/CLI.hpp>
+
+#include "sh/core/error.h"
+#include "sh/core/report.h"
+#include "sh/core/runtime.h"
+#include "sh/core/tool.h"
+#include "sh/datasets/beat2.h"
+#include "sh/generate/generator.h"
+#include "sh/io/config.h"
+#include "sh/io/wav.h"
+#include "sh/motion/clip.h"
+#include "sh/motion/frame333.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"Generate full-body co-speech motion from speech and an emotion"};
+  std::string model, audio, out, report, device = "cpu", betas_from, method;
+  sh::generate::GenerateOptions g;
+  int nfe = 1, threads = 2;
+  long long seed = 0;
+  app.add_option("--model", model, "a train-gen run folder")->required();
+  app.add_option("--audio", audio, "speech wav (any rate; resampled to 16 kHz mono)")->required();
+  app.add_option("--emotion", g.emotion, "neutral, happiness, anger, sadness, contempt, surprise, fear, disgust");
+  app.add_option("--speaker", g.speaker, "BEAT2 speaker id 1-30 (-1: unknown)");
+  app.add_option("--cfg", g.cfg, "guidance scale (default 1.8)");
+  app.add_option("--nfe", nfe, "network evaluations per window: 1 = one step; N > 1 = N MeanFlow steps");
+  app.add_option("--method", method, "onestep, meanflow_steps, shortcut, euler or arkode (default from --nfe)");
+  app.add_option("--seed", seed, "noise seed");
+  app.add_option("--betas-from", betas_from, "copy the body shape (betas) from this BEAT2 npz");
+  app.add_option("--threads", threads, "torch threads");
+  app.add_option("--device", device, "cpu, cuda or cuda:N");
+  app.add_option("--out", out, "BEAT2 npz to write")->required();
+  app.add_option("--report", report, "JSON report");
+  CLI11_PARSE(app, argc, argv);
+  return sh::run_tool("socialhumanoid-generate", [&] {
+    sh::init_process(threads);
+    g.seed = static_cast<uint64_t>(seed);
+    g.steps = nfe;
+    g.method = !method.empty() ? method : nfe <= 1 ? "onestep" : "meanflow_steps";
+    const auto t_load = std::chrono::steady_clock::now();
+    const sh::generate::Generator gen = sh::generate::Generator::load(model, device);
+    gen.check(g);
+    const double load_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_load).count();
+    const sh::io::Audio speech = sh::io::read_wav_16k(audio);
+    if (speech.samples.empty()) throw sh::Error(audio, "no samples");
+    const sh::generate::ClipResult r = sh::generate::generate_clip(gen, speech.samples, g);
+    const auto decoded = sh::motion::decode_frames(r.frames);
+    sh::motion::Clip clip;
+    clip.poses = decoded.poses;
+    clip.trans = decoded.trans;
+    clip.fps = 30.0;
+    clip.emotion = sh::motion::emotion_from_name(g.emotion);
+    clip.speaker = g.speaker;
+    clip.betas = Eigen::VectorXd::Zero(300);
+    if (!betas_from.empty()) clip.betas = sh::datasets::read_beat2_npz(betas_from).betas;
+    sh::datasets::write_beat2_npz(out, clip);
+    const double speech_s = speech.duration_s();
+    std::printf("%s: %d frames (%.2f s of speech), %d windows, %.3f s (%.1fx real time) -> %s\n", audio.c_str(),
+                clip.frames(), speech_s, r.stats.windows, r.seconds, speech_s / std::max(1e-9, r.seconds), out.c_str());
+    if (!report.empty()) {
+      sh::Report rep("generate");
+      rep.inputs()["model"] = model;
+      rep.inputs()["audio"] = audio;
+      rep.config() = {{"emotion", g.emotion}, {"speaker", g.speaker}, {"cfg", g.cfg}, {"method", g.method},
+                      {"steps", g.steps},     {"seed", g.seed},       {"threads", threads}};
+      rep.outputs()["motion"] = out;
+      rep.metrics()["frames"] = clip.frames();
+      rep.metrics()["speech_s"] = speech_s;
+      rep.metrics()["windows"] = r.stats.windows;
+      rep.metrics()["nfe"] = r.stats.nfe;
+      rep.metrics()["real_time_factor"] = speech_s / std::max(1e-9, r.seconds);
+      rep.metrics()["model"] = gen.describe();
+      rep.add_timing("load", load_s);
+      rep.add_timing("generate", r.seconds);
+      rep.add_timing("features", r.stats.features_s);
+      rep.add_timing("denoise", r.stats.denoise_s);
+      rep.add_timing("decode", r.stats.decode_s);
+      rep.doc()["machine"] = sh::machine_summary();
+      rep.write(report);
+    }
+    return 0;
+  });
+}
