@@ -21,7 +21,8 @@ mkdir -p "$work"
   "$bin" train-rvq --data "$work/corpus" --config "$root/tools/train-rvq/configs/small.yaml" --out "$work/rvq" --quiet
 /usr/bin/time -f "train-gen: %e s wall, %U s user" \
   "$bin" train-gen --data "$work/corpus" --rvq "$work/rvq" --config "$root/tools/train-gen/configs/small.yaml" \
-  --out "$work/gen" --quiet
+  --out "$work/gen" --quiet --export "$work/gen-export"
+# "$work/gen-export" (weights only) is what models/demo ships.
 
 # id,type lines of the split; the emotion and speaker come from the BEAT2 name (S_name_0_a_a).
 mapfile -t ids < <(awk -F, -v s="$split" '$2 == s { print $1 }' "$work/corpus/train_test_split.csv")

@@ -122,6 +122,8 @@ int run(const Options& o) {
   sh::render::FrameOptions fo;
   fo.width = o.width;
   fo.height = o.height;
+  // The robot's reference ends with a transition back to rest; the video keeps to the speech.
+  fo.max_duration_s = speech.audio.duration_s();
   const fs::path video = out / "demo.mp4";
   const sh::render::VideoStats vs = sh::render::render_side_by_side(body, human, robot, rt.motion, wav, video, fo);
   report.add_timing("render", since(t));

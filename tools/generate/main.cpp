@@ -10,6 +10,8 @@
 #include "sh/core/runtime.h"
 #include "sh/core/tool.h"
 #include "sh/datasets/beat2.h"
+#include "sh/body/model.h"
+#include "sh/generate/continuity.h"
 #include "sh/generate/generator.h"
 #include "sh/io/config.h"
 #include "sh/io/wav.h"
@@ -74,6 +76,20 @@ int main(int argc, char** argv) {
       rep.metrics()["nfe"] = r.stats.nfe;
       rep.metrics()["real_time_factor"] = speech_s / std::max(1e-9, r.seconds);
       rep.metrics()["model"] = gen.describe();
+      // Continuity at the window joins (the stand-in body's FK, poses only): the peak joint
+      // speed of each step onto a window's first new frame against the other steps.
+      const int hop = g.hop_frames > 0 ? g.hop_frames : gen.window_frames() - gen.seed_frames();
+      sh::generate::ContinuityMeter meter(sh::body::standin_body(), hop, gen.seed_frames());
+      sh::generate::MotionWindow all;
+      all.frames = r.frames;
+      meter.add(all);
+      const sh::generate::ContinuityResult c = meter.result();
+      rep.metrics()["continuity"] = {{"joins", c.joins},
+                                     {"worst_join_speed_m_s", c.worst_join_speed},
+                                     {"worst_join_frame", c.worst_join_frame},
+                                     {"p99_other_steps_m_s", c.p99_inside},
+                                     {"max_other_steps_m_s", c.max_inside},
+                                     {"mean_other_steps_m_s", c.mean_inside}};
       rep.add_timing("load", load_s);
       rep.add_timing("generate", r.seconds);
       rep.add_timing("features", r.stats.features_s);
