@@ -137,7 +137,6 @@ struct Stream::State {
   bool finished = false;
 
   int W() const { return g->model.config.frames(); }
-  int S() const { return g->model.config.seed_tokens * g->model.config.frames_per_token; }
 
   // Audio features (W x C, normalised) of window i; frames past the audio are zero.
   torch::Tensor features(int i) {
@@ -184,7 +183,6 @@ struct Stream::State {
     const torch::Tensor z0 = nn::sample(net, c, noise, seed, cond, so, &ss).to(torch::kCPU).contiguous();
     stats.nfe += ss.nfe;
     stats.denoise_s += seconds_since(t0);
-    t0 = std::chrono::steady_clock::now();
     const int hop_tokens = o.hop_frames / c.frames_per_token;
     seed = nn::seed_tokens(z0.narrow(2, hop_tokens, c.seed_tokens), c.seed_tokens).to(g->device);
     // Append the window's new tokens (window 0: all of them) to the latent stream.
