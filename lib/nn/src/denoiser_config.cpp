@@ -2,11 +2,15 @@
 
 #include <stdexcept>
 
+#include "config_fields.h"
 #include "sh/core/error.h"
 #include "sh/io/config.h"
 
 namespace sh::nn {
 namespace {
+using config::reject_unknown;
+using config::require;
+using config::take;
 using nlohmann::json;
 
 DenoiserConfig profile_config(const std::string& name) {
@@ -34,20 +38,6 @@ DenoiserConfig profile_config(const std::string& name) {
     return c;
   }
   throw std::invalid_argument("unknown denoiser profile '" + name + "' (paper, cpu, tiny)");
-}
-
-template <typename T>
-void take(const json& j, const char* key, T* value, const std::string& where) {
-  if (!j.contains(key)) return;
-  try {
-    *value = j.at(key).get<T>();
-  } catch (const json::exception&) {
-    throw Error(where, "'" + std::string(key) + "' has the wrong type: " + j.at(key).dump());
-  }
-}
-
-void require(bool ok, const std::string& where, const std::string& what) {
-  if (!ok) throw Error(where, what);
 }
 
 bool in(double x, double lo, double hi) { return x >= lo && x <= hi; }
@@ -107,24 +97,7 @@ json to_json(const DenoiserConfig& c) {
 
 json resolve_denoiser_config(const std::string& file, const std::vector<std::string>& overrides,
                              const std::string& profile) {
-  std::string name = profile;
-  if (!file.empty()) {
-    const json from_file = io::read_config(file);
-    if (from_file.contains("profile")) {
-      if (!from_file["profile"].is_string()) throw Error(file, "'profile' must be a string");
-      name = from_file["profile"].get<std::string>();
-    }
-  }
-  for (const auto& o : overrides) {
-    if (o.rfind("profile=", 0) == 0) name = o.substr(8);
-  }
-  json defaults;
-  try {
-    defaults = denoiser_profile(name);
-  } catch (const std::invalid_argument& e) {
-    throw Error(file.empty() ? "profile" : file, e.what());
-  }
-  return io::resolve_config(defaults, file, overrides);
+  return config::resolve_with_profile(file, overrides, profile, denoiser_profile);
 }
 
 DenoiserConfig parse_denoiser_config(const json& j, const std::string& where) {
@@ -138,9 +111,7 @@ DenoiserConfig parse_denoiser_config(const json& j, const std::string& where) {
     throw Error(where, e.what());
   }
   const json known = to_json(c);
-  for (auto it = j.begin(); it != j.end(); ++it) {
-    if (!known.contains(it.key())) throw Error(where, "unknown key '" + it.key() + "'");
-  }
+  reject_unknown(j, known, where, "");
   take(j, "latent_dim", &c.latent_dim, where);
   take(j, "parts", &c.parts, where);
   take(j, "tokens", &c.tokens, where);

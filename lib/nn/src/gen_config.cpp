@@ -2,6 +2,7 @@
 // schedule and data choice here.
 #include <stdexcept>
 
+#include "config_fields.h"
 #include "sh/core/error.h"
 #include "sh/io/config.h"
 #include "sh/nn/denoiser_config.h"
@@ -10,6 +11,9 @@
 namespace sh::nn {
 namespace {
 using nlohmann::json;
+using config::reject_unknown;
+using config::require;
+using config::take;
 
 GenConfig profile_config(const std::string& name) {
   GenConfig c;
@@ -40,27 +44,6 @@ GenConfig profile_config(const std::string& name) {
   throw std::invalid_argument("unknown generator profile '" + name + "' (paper, cpu, tiny)");
 }
 
-template <typename T>
-void take(const json& section, const char* key, T* value, const std::string& where, const std::string& prefix) {
-  if (!section.contains(key)) return;
-  try {
-    *value = section.at(key).get<T>();
-  } catch (const json::exception&) {
-    throw Error(where, "'" + prefix + key + "' has the wrong type: " + section.at(key).dump());
-  }
-}
-
-void reject_unknown(const json& section, const json& known, const std::string& where, const std::string& prefix) {
-  if (!section.is_object()) throw Error(where, "'" + prefix.substr(0, prefix.size() - 1) + "' must be a mapping");
-  for (auto it = section.begin(); it != section.end(); ++it) {
-    if (!known.contains(it.key())) throw Error(where, "unknown key '" + prefix + it.key() + "'");
-  }
-}
-
-void require(bool ok, const std::string& where, const std::string& what) {
-  if (!ok) throw Error(where, what);
-}
-
 }  // namespace
 
 std::vector<std::string> gen_profiles() { return {"paper", "cpu", "tiny"}; }
@@ -68,24 +51,7 @@ std::vector<std::string> gen_profiles() { return {"paper", "cpu", "tiny"}; }
 json gen_profile(const std::string& name) { return to_json(profile_config(name)); }
 
 json resolve_gen_config(const std::string& file, const std::vector<std::string>& overrides, const std::string& profile) {
-  std::string name = profile;
-  if (!file.empty()) {
-    const json from_file = io::read_config(file);
-    if (from_file.contains("profile")) {
-      if (!from_file["profile"].is_string()) throw Error(file, "'profile' must be a string");
-      name = from_file["profile"].get<std::string>();
-    }
-  }
-  for (const auto& o : overrides) {
-    if (o.rfind("profile=", 0) == 0) name = o.substr(8);
-  }
-  json defaults;
-  try {
-    defaults = gen_profile(name);
-  } catch (const std::invalid_argument& e) {
-    throw Error(file.empty() ? "profile" : file, e.what());
-  }
-  return io::resolve_config(defaults, file, overrides);
+  return config::resolve_with_profile(file, overrides, profile, gen_profile);
 }
 
 json to_json(const GenConfig& c) {

@@ -2,6 +2,7 @@
 
 #include <stdexcept>
 
+#include "config_fields.h"
 #include "sh/core/error.h"
 #include "sh/io/config.h"
 #include "sh/motion/parts.h"
@@ -9,6 +10,9 @@
 namespace sh::nn {
 namespace {
 using nlohmann::json;
+using config::reject_unknown;
+using config::require;
+using config::take;
 
 RvqConfig profile_config(const std::string& name) {
   RvqConfig c;
@@ -49,27 +53,6 @@ RvqConfig profile_config(const std::string& name) {
   throw std::invalid_argument("unknown RVQ profile '" + name + "' (paper, cpu, tiny)");
 }
 
-template <typename T>
-void take(const json& section, const char* key, T* value, const std::string& where, const std::string& prefix) {
-  if (!section.contains(key)) return;
-  try {
-    *value = section.at(key).get<T>();
-  } catch (const json::exception&) {
-    throw Error(where, "'" + prefix + key + "' has the wrong type: " + section.at(key).dump());
-  }
-}
-
-void reject_unknown(const json& section, const json& known, const std::string& where, const std::string& prefix) {
-  if (!section.is_object()) throw Error(where, "'" + prefix.substr(0, prefix.size() - 1) + "' must be a mapping");
-  for (auto it = section.begin(); it != section.end(); ++it) {
-    if (!known.contains(it.key())) throw Error(where, "unknown key '" + prefix + it.key() + "'");
-  }
-}
-
-void require(bool ok, const std::string& where, const std::string& what) {
-  if (!ok) throw Error(where, what);
-}
-
 }  // namespace
 
 std::vector<std::string> rvq_profiles() { return {"paper", "cpu", "tiny"}; }
@@ -101,26 +84,7 @@ json to_json(const RvqConfig& c) {
 
 json resolve_rvq_config(const std::string& file, const std::vector<std::string>& overrides,
                         const std::string& profile) {
-  std::string name = profile;
-  json from_file = json::object();
-  if (!file.empty()) {
-    from_file = io::read_config(file);
-    if (from_file.contains("profile")) {
-      if (!from_file["profile"].is_string()) throw Error(file, "'profile' must be a string");
-      name = from_file["profile"].get<std::string>();
-    }
-  }
-  // An override of the profile itself changes the defaults too.
-  for (const auto& o : overrides) {
-    if (o.rfind("profile=", 0) == 0) name = o.substr(8);
-  }
-  json defaults;
-  try {
-    defaults = rvq_profile(name);
-  } catch (const std::invalid_argument& e) {
-    throw Error(file.empty() ? "profile" : file, e.what());
-  }
-  return io::resolve_config(defaults, file, overrides);
+  return config::resolve_with_profile(file, overrides, profile, rvq_profile);
 }
 
 RvqConfig parse_rvq_config(const json& j, const std::string& where) {
