@@ -388,7 +388,7 @@ TEST(SyntheticStyles, SpeakersAndTemplates) {
 }
 
 TEST(SyntheticCorpus, HeldOutClipsHaveATrainClipOfTheirSpeakerAndEmotion) {
-  // The tiny profile's default corpus: 48 clips of 7.5 s, 3 per speaker and emotion.
+  // The tiny profile's default corpus: 120 clips of 7.5 s, 7-8 per speaker and emotion.
   syn::CorpusOptions o;
   o.out = sh::testing::temp_dir("synthetic_splits") / "corpus";
   o.profile = "tiny";
@@ -403,9 +403,9 @@ TEST(SyntheticCorpus, HeldOutClipsHaveATrainClipOfTheirSpeakerAndEmotion) {
     ++count[c["split"].get<std::string>()];
     if (c["split"] == "train") train.insert({c["speaker"].get<int>(), c["emotion"].get<std::string>()});
   }
-  EXPECT_EQ(result.clips, 48);
-  EXPECT_EQ(count["val"], 4);
-  EXPECT_EQ(count["test"], 4);
+  EXPECT_EQ(result.clips, 120);
+  EXPECT_EQ(count["val"], 13);
+  EXPECT_EQ(count["test"], 13);
   EXPECT_EQ(train.size(), 16u) << "every speaker has a train clip of every emotion";
   for (const auto& c : result.report["clips"]) {
     if (c["split"] == "train") continue;

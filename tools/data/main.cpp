@@ -229,10 +229,10 @@ int main(int argc, char** argv) {
       "synth", "Generate the synthetic co-speech corpus (espeak-ng speech, stand-in body motion driven by "
                "it) in the BEAT2 layout, then check it.");
   synth->add_option("--out", synth_args.out, "Output folder (new, empty, or made by synth before)")->required();
-  synth->add_option("--minutes", synth_args.minutes, "Total length (default: the profile's: standard 10, tiny 4)");
+  synth->add_option("--minutes", synth_args.minutes, "Total length (default: the profile's: standard 10, tiny 15)");
   synth->add_option("--speakers", synth_args.speakers, "Number of speakers, 1-30 (default: standard 4, tiny 2)");
   synth->add_option("--seed", synth_args.seed, "Seed: the same seed gives byte-identical files");
-  synth->add_option("--profile", synth_args.profile, "standard (~60 s clips) or tiny (~7.5 s clips, 4 minutes)")
+  synth->add_option("--profile", synth_args.profile, "standard (~60 s clips) or tiny (~7.5 s clips, 15 minutes)")
       ->check(CLI::IsMember({"standard", "tiny"}));
   synth->add_option("--clip-seconds", synth_args.clip_s, "Target clip length (default: the profile's)");
   synth->add_option("--threads", synth_args.threads, "Worker threads (the output does not depend on it)")

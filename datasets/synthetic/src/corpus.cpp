@@ -93,7 +93,7 @@ json speaker_json(const SpeakerStyle& s) {
 
 ProfileDefaults profile_defaults(const std::string& profile) {
   if (profile == "standard") return {10.0, 4, 60.0};
-  if (profile == "tiny") return {6.0, 2, 7.5};
+  if (profile == "tiny") return {15.0, 2, 7.5};
   throw Error("profile", "unknown profile '" + profile + "' (standard or tiny)");
 }
 

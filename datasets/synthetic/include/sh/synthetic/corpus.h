@@ -130,8 +130,9 @@ struct CorpusOptions {
   double clip_s = 0.0;               // <= 0: the profile's
   int threads = 2;
 };
-// Profile defaults for flags the user did not give: tiny = 4 minutes of 7.5 s clips, 2
-// speakers: two clips per speaker and emotion, so that it has held-out clips.
+// Profile defaults for flags the user did not give: tiny = 15 minutes of 7.5 s clips, 2
+// speakers: 7-8 clips per speaker and emotion, so that it has held-out clips of every pair and
+// enough train clips for a tokenizer to generalise to them (docs/training.md).
 struct ProfileDefaults {
   double minutes;
   int speakers;
