@@ -212,22 +212,26 @@ TEST(FgdCheck, MeanPoseShuffleAndNoiseAreBuiltAsDocumented) {
 
 // The Must-show of issue 7: on the synthetic corpus, ground truth against held-out ground truth
 // is far smaller than ground truth against mean-pose motion, shuffled-time motion or noise, for
-// a small extractor trained with the default recipe (fewer steps).
+// an extractor trained with the default recipe (1000 of its 1500 steps). The corpus is 30
+// minutes of 4 speakers: with fewer features the Frechet distance of two samples of the same
+// motion is mostly the sampling error of 240-d covariances (an 8-minute corpus: held-out 5.7,
+// shuffled 7.0), and an extractor trained on less motion learns little of time (docs/evaluation.md).
 TEST(FgdTrain, OrdersTheSyntheticCorpus) {
   const fs::path root = sh::testing::temp_dir("fgd_synthetic");
   sh::synthetic::CorpusOptions c;
   c.out = root / "corpus";
   c.profile = "tiny";
-  c.minutes = 8.0;
-  c.speakers = 2;
-  c.seed = 5;
-  c.threads = 1;
+  c.minutes = 30.0;
+  c.speakers = 4;
+  c.clip_s = 15.0;
+  c.seed = 1;
+  c.threads = 2;
   sh::synthetic::generate_corpus(c);
   sh::fgd::TrainFgdOptions o;  // the default recipe, shortened
   o.data = c.out;
   o.out = root / "run";
-  o.max_steps = 150;
-  o.checkpoint_every = 150;
+  o.max_steps = 1000;
+  o.checkpoint_every = 1000;
   o.show_progress = false;
   const sh::fgd::TrainFgdResult r = sh::fgd::train_fgd(o);
   const sh::fgd::FgdExtractor fx = sh::fgd::FgdExtractor::load(root / "run");
@@ -241,9 +245,9 @@ TEST(FgdTrain, OrdersTheSyntheticCorpus) {
   ::testing::Test::RecordProperty("fgd_held_out", std::to_string(k.held_out));
   ::testing::Test::RecordProperty("fgd_margin", std::to_string(k.margin()));
   EXPECT_GT(k.held_out, 0.0);
-  EXPECT_GT(k.mean_pose, 8.0 * k.held_out);
-  EXPECT_GT(k.shuffled, 1.1 * k.held_out);
-  EXPECT_GT(k.noise, 1.3 * k.held_out);
+  EXPECT_GT(k.mean_pose, 20.0 * k.held_out);
+  EXPECT_GT(k.shuffled, 3.0 * k.held_out);
+  EXPECT_GT(k.noise, 3.0 * k.held_out);
 }
 
 TEST(FgdExtractor, BadCheckpointsAreClearErrors) {
