@@ -233,6 +233,34 @@ TEST(Generate, DeterministicForASeedAndTheConditionMatters) {
   }
 }
 
+// The seam cross-fade: the first B new tokens ramp from the seed's last token to the
+// denoiser's own, and nothing before a window's new tokens changes.
+TEST(Generate, SeamBlendRampsTheFirstNewTokensFromTheSeed) {
+  motion::RowMatrixXf z = motion::RowMatrixXf::Constant(6, 2, 9.0f);
+  const Eigen::RowVectorXf last = Eigen::RowVectorXf::Constant(2, 3.0f);
+  blend_seam_tokens(z, 2, last, 2);
+  EXPECT_FLOAT_EQ(z(1, 0), 9.0f);                                   // before the seam: kept
+  EXPECT_FLOAT_EQ(z(2, 0), 3.0f + (9.0f - 3.0f) / 3.0f);           // 1/3 new
+  EXPECT_FLOAT_EQ(z(3, 1), 3.0f + 2.0f * (9.0f - 3.0f) / 3.0f);    // 2/3 new
+  EXPECT_FLOAT_EQ(z(4, 0), 9.0f);                                   // after the ramp: kept
+  blend_seam_tokens(z, 5, last, 4);                                 // clipped at the last row
+  EXPECT_FLOAT_EQ(z(5, 0), 3.0f + (9.0f - 3.0f) / 5.0f);
+
+  // In the stream it changes the motion from the first join on.
+  const Generator g = Generator::load(fixture().gen);
+  const std::vector<float> samples = speech("1_alex_0_73_73");
+  GenerateOptions o;
+  o.emotion = "anger";
+  o.seam_blend_tokens = 0;
+  const auto plain = generate_clip(g, samples, o).frames;
+  o.seam_blend_tokens = 2;
+  const auto blended = generate_clip(g, samples, o).frames;
+  ASSERT_EQ(plain.rows(), blended.rows());
+  const int join = g.window_frames();  // window 1's first new frame: hop + seed span
+  ASSERT_GT(plain.rows(), join + 8);
+  EXPECT_GT((plain.middleRows(join, 8) - blended.middleRows(join, 8)).cwiseAbs().maxCoeff(), 1e-5);
+}
+
 double rss_mb() {
   long pages = 0, resident = 0;
   std::FILE* f = std::fopen("/proc/self/statm", "r");

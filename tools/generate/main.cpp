@@ -29,6 +29,8 @@ int main(int argc, char** argv) {
   app.add_option("--emotion", g.emotion, "neutral, happiness, anger, sadness, contempt, surprise, fear, disgust");
   app.add_option("--speaker", g.speaker, "BEAT2 speaker id 1-30 (-1: unknown)");
   app.add_option("--cfg", g.cfg, "guidance scale (default 1.8)");
+  app.add_option("--seam-blend", g.seam_blend_tokens,
+                 "new tokens after each window's seed cross-faded from the seed's last token (0: none)");
   app.add_option("--nfe", nfe, "network evaluations per window: 1 = one step; N > 1 = N MeanFlow steps");
   app.add_option("--method", method, "onestep, meanflow_steps, shortcut, euler or arkode (default from --nfe)");
   app.add_option("--seed", seed, "noise seed");
@@ -68,7 +70,8 @@ int main(int argc, char** argv) {
       rep.inputs()["model"] = model;
       rep.inputs()["audio"] = audio;
       rep.config() = {{"emotion", g.emotion}, {"speaker", g.speaker}, {"cfg", g.cfg}, {"method", g.method},
-                      {"steps", g.steps},     {"seed", g.seed},       {"threads", threads}};
+                      {"steps", g.steps},     {"seed", g.seed},       {"threads", threads},
+                      {"seam_blend_tokens", g.seam_blend_tokens}};
       rep.outputs()["motion"] = out;
       rep.metrics()["frames"] = clip.frames();
       rep.metrics()["speech_s"] = speech_s;
@@ -87,6 +90,7 @@ int main(int argc, char** argv) {
       rep.metrics()["continuity"] = {{"joins", c.joins},
                                      {"worst_join_speed_m_s", c.worst_join_speed},
                                      {"worst_join_frame", c.worst_join_frame},
+                                     {"mean_join_speed_m_s", c.mean_join_speed},
                                      {"p99_other_steps_m_s", c.p99_inside},
                                      {"max_other_steps_m_s", c.max_inside},
                                      {"mean_other_steps_m_s", c.mean_inside}};

@@ -45,7 +45,10 @@ void ContinuityMeter::add(const MotionWindow& w) {
         seams_.worst_chunk_speed = peak;
         seams_.worst_chunk_frame = frame;
       }
-      if (frame >= hop_ && (frame - seed_frames_) % hop_ == 0) ++seams_.joins;
+      if (join) {
+        ++seams_.joins;
+        join_sum_ += peak;
+      }
       if (frame == w.first_frame) ++seams_.chunks;
       if (!join && !chunk) inside_.push_back(static_cast<float>(peak));
     }
@@ -56,6 +59,7 @@ void ContinuityMeter::add(const MotionWindow& w) {
 
 ContinuityResult ContinuityMeter::result() const {
   ContinuityResult r = seams_;
+  if (r.joins > 0) r.mean_join_speed = join_sum_ / r.joins;
   if (inside_.empty()) return r;
   std::vector<float> s = inside_;
   const size_t k = std::min(s.size() - 1, static_cast<size_t>(0.99 * double(s.size())));

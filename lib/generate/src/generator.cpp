@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <stdexcept>
 
 #include "sh/audio/features.h"
 #include "sh/core/error.h"
@@ -116,6 +117,7 @@ void Generator::check(const GenerateOptions& o) const {
   }
   if (o.lookahead_frames < 0) throw Error("--lookahead", "must be >= 0");
   if (o.decode_context_tokens < -1) throw Error("--decode-context", "must be >= 0, or -1 for the decoder's radius");
+  if (o.seam_blend_tokens < 0) throw Error("--seam-blend", "must be >= 0");
 }
 
 struct Stream::State {
@@ -160,6 +162,20 @@ struct Stream::State {
     return out.to(g->device);
   }
 
+  // seam_blend_tokens: z0 (1, P, N, D) on the CPU; its tokens from first_new on are new, the
+  // stream's last token (the seed's last) comes before them.
+  void blend_seam(torch::Tensor& z0, int first_new) {
+    const nn::DenoiserConfig& c = g->model.config;
+    const int B = o.seam_blend_tokens;
+    if (B <= 0 || first_new >= c.tokens || latents.rows() == 0) return;
+    z0 = z0.clone();  // the sampler's output may share storage with its inputs
+    for (int p = 0; p < c.parts; ++p) {
+      Eigen::Map<motion::RowMatrixXf> m(z0[0][p].data_ptr<float>(), c.tokens, c.latent_dim);
+      const Eigen::RowVectorXf last = latents.block(latents.rows() - 1, int64_t(p) * c.latent_dim, 1, c.latent_dim);
+      blend_seam_tokens(m, first_new, last, B);
+    }
+  }
+
   void make_window(int i) {
     const nn::DenoiserConfig& c = g->model.config;
     auto t0 = std::chrono::steady_clock::now();
@@ -180,13 +196,14 @@ struct Stream::State {
     so.t_max = o.t_max;
     nn::SampleStats ss;
     nn::Denoiser net = g->model.net;  // a handle: the module is shared, sampling does not change it
-    const torch::Tensor z0 = nn::sample(net, c, noise, seed, cond, so, &ss).to(torch::kCPU).contiguous();
+    torch::Tensor z0 = nn::sample(net, c, noise, seed, cond, so, &ss).to(torch::kCPU).contiguous();
     stats.nfe += ss.nfe;
     stats.denoise_s += seconds_since(t0);
     const int hop_tokens = o.hop_frames / c.frames_per_token;
-    seed = nn::seed_tokens(z0.narrow(2, hop_tokens, c.seed_tokens), c.seed_tokens).to(g->device);
     // Append the window's new tokens (window 0: all of them) to the latent stream.
     const int first_new = i == 0 ? 0 : c.tokens - hop_tokens;
+    if (i > 0) blend_seam(z0, first_new);
+    seed = nn::seed_tokens(z0.narrow(2, hop_tokens, c.seed_tokens), c.seed_tokens).to(g->device);
     const int64_t old_rows = latents.rows();
     latents.conservativeResize(old_rows + c.tokens - first_new, int64_t(c.parts) * c.latent_dim);
     for (int p = 0; p < c.parts; ++p) {
@@ -327,6 +344,15 @@ ClipResult generate_clip(const Generator& generator, const std::vector<float>& s
   r.stats = stream.stats();
   r.seconds = seconds_since(t0);
   return r;
+}
+
+void blend_seam_tokens(Eigen::Ref<motion::RowMatrixXf> tokens, int first, const Eigen::RowVectorXf& last, int B) {
+  if (first < 0 || last.size() != tokens.cols()) throw std::invalid_argument("blend_seam_tokens: bad sizes");
+  const int n = std::min<int>(B, static_cast<int>(tokens.rows()) - first);
+  for (int k = 0; k < n; ++k) {
+    const float keep = float(k + 1) / float(B + 1);
+    tokens.row(first + k) = keep * tokens.row(first + k) + (1.0f - keep) * last;
+  }
 }
 
 }  // namespace sh::generate

@@ -21,6 +21,7 @@ struct ContinuityResult {
   int joins = 0;                  // window seams: new tokens meeting the seed
   double worst_join_speed = 0;    // m/s, the largest peak joint speed of a step near a join
   int64_t worst_join_frame = -1;  // the frame that step ends on
+  double mean_join_speed = 0;     // m/s, over the join steps
   int chunks = 0;                 // decode seams: chunk boundaries after the first
   double worst_chunk_speed = 0;
   int64_t worst_chunk_frame = -1;
@@ -45,6 +46,7 @@ class ContinuityMeter {
   Eigen::RowVectorXd last_;  // joints of the last frame seen
   int64_t next_frame_ = 0;
   std::vector<float> inside_;
+  double join_sum_ = 0;
   ContinuityResult seams_;
 };
 

@@ -44,6 +44,14 @@ struct GenerateOptions {
   // receptive radius, which makes chunked decoding equal one decode of the whole stream (and
   // delays frames by that many tokens). Less trades exactness for latency.
   int decode_context_tokens = -1;
+  // A window's first new tokens cross-faded from the last seed token: new token k (0-based) of
+  // the first B keeps (k + 1) / (B + 1) of itself and takes the rest from the seed's last token,
+  // so a jump between the seed and what the denoiser made of it is spread over B + 1 token steps
+  // instead of one frame step. Only tokens no decode has read are changed: streaming and
+  // chunked decoding stay equal to one decode of the whole stream. 0: none. 2 by default: on a
+  // 10-minute stream it took the worst join from above the in-window p99 to below it
+  // (docs/generation.md).
+  int seam_blend_tokens = 2;
 };
 
 // A chunk of final motion frames (not aligned with the windows: see above).
@@ -107,5 +115,9 @@ struct ClipResult {
 // The whole utterance at once: a Stream fed everything, then finished.
 ClipResult generate_clip(const Generator& generator, const std::vector<float>& samples_16k,
                          const GenerateOptions& options);
+
+// The seam cross-fade on one part's latents: rows [first, first + B) of `tokens` (B clipped to
+// the rows there are) move toward `last`, row first + k keeping (k + 1) / (B + 1) of itself.
+void blend_seam_tokens(Eigen::Ref<motion::RowMatrixXf> tokens, int first, const Eigen::RowVectorXf& last, int B);
 
 }  // namespace sh::generate
