@@ -5,6 +5,7 @@
 // without classifier-free guidance (with guidance they run the condition and the null
 // condition as one batch of 2; the iMF net takes the scale as input and needs one forward).
 // Untrained weights: the time per forward does not depend on them (ARKODE's step count does).
+// The forward, the decodes and the one-step window run again in bfloat16 (--precision bf16).
 // The last lines printed are a summary with the ratios to the one-step window.
 //   build/bench/bench_gen [--benchmark_filter=Window]
 // Set OMP_WAIT_POLICY=PASSIVE on a machine shared with other jobs.
@@ -138,6 +139,75 @@ void forward_without(benchmark::State& state, const char* key, const std::string
     return 1;
   });
 }
+// The same forward, decodes and one-step window in bfloat16 (weights and activations, as
+// Generator::load(..., "bf16") runs them; oneDNN's AVX-512 BF16 kernels where the CPU has them).
+struct Bf16 {
+  Bf16() {
+    auto& f = fixture();
+    torch::manual_seed(0);
+    net = Denoiser(f.configs.at("imf"));
+    net->eval();
+    net->to(torch::kBFloat16);
+    const RvqConfig rc = parse_rvq_config(rvq_profile("paper"), "paper");
+    for (auto part : sh::motion::kParts) {
+      decoders.push_back(make_part_model(part, rc.model));
+      decoders.back()->eval();
+      decoders.back()->to(torch::kBFloat16);
+    }
+    cond = f.cond;
+    cond.audio = cond.audio.to(torch::kBFloat16);
+    noise = f.noise.to(torch::kBFloat16);
+    seed = f.seed.to(torch::kBFloat16);
+  }
+  torch::Tensor decode(const torch::Tensor& z0) {
+    torch::Tensor last;
+    for (size_t p = 0; p < decoders.size(); ++p) last = decoders[p]->decode_latent(z0.select(1, p));
+    return last;
+  }
+  Denoiser net{nullptr};
+  std::vector<RvqVae> decoders;
+  torch::Tensor noise, seed;
+  Condition cond;
+};
+Bf16& bf16() {
+  static Bf16 b;
+  return b;
+}
+
+void BM_DenoiserForwardBf16(benchmark::State& state) {
+  auto& b = bf16();
+  c10::InferenceMode im;
+  const auto bf = torch::kBFloat16;
+  const auto t = torch::ones({1}, bf), r = torch::zeros({1}, bf), g = torch::tensor({{1.8, 0.0, 1.0}}).to(bf);
+  timed(state, "denoiser forward bf16", [&] {
+    auto u = b.net->forward(b.noise, t, r, g, b.seed, b.cond).u;
+    benchmark::DoNotOptimize(u.data_ptr());
+    return 1;
+  });
+}
+void BM_RvqDecodesBf16(benchmark::State& state) {
+  auto& b = bf16();
+  c10::InferenceMode im;
+  timed(state, "3 RVQ decodes bf16", [&] {
+    auto y = b.decode(b.noise);
+    benchmark::DoNotOptimize(y.data_ptr());
+    return 0;
+  });
+}
+void BM_WindowOneStepBf16(benchmark::State& state) {
+  auto& b = bf16();
+  SampleOptions o;
+  o.method = "onestep";
+  o.cfg = 1.8;
+  timed(state, "one-step window bf16", [&] {
+    SampleStats s;
+    auto z0 = sample(b.net, fixture().configs.at("imf"), b.noise, b.seed, b.cond, o, &s);
+    c10::InferenceMode im;
+    auto y = b.decode(z0);
+    benchmark::DoNotOptimize(y.data_ptr());
+    return s.nfe;
+  });
+}
 void BM_DenoiserForwardNoCross(benchmark::State& s) { forward_without(s, "cross_layers", "forward, 0 cross blocks"); }
 void BM_DenoiserForwardNoSt(benchmark::State& s) { forward_without(s, "st_layers", "forward, 0 ST blocks"); }
 
@@ -213,6 +283,9 @@ BENCHMARK(BM_GemmStOneDnn)->Unit(benchmark::kMicrosecond)->UseRealTime()->MinTim
 BENCHMARK(BM_GemmCrossOneDnn)->Unit(benchmark::kMicrosecond)->UseRealTime()->MinTime(0.5);
 
 BENCHMARK(BM_DenoiserForward)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK(BM_DenoiserForwardBf16)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK(BM_RvqDecodesBf16)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK(BM_WindowOneStepBf16)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK(BM_DenoiserForwardNoCross)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK(BM_DenoiserForwardNoSt)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK(BM_RvqDecodes)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
@@ -302,5 +375,9 @@ int main(int argc, char** argv) {
   if (fw != f.end()) std::printf("  goals: denoiser forward <= 20 ms (%s)", fw->second.ms <= 20 ? "met" : "NOT met");
   if (base != f.end()) std::printf(", one-step window <= 50 ms (%s)", base->second.ms <= 50 ? "met" : "NOT met");
   std::printf("\n");
+  const auto fw16 = f.find("denoiser forward bf16"), w16 = f.find("one-step window bf16");
+  if (fw16 != f.end()) std::printf("  bf16: denoiser forward <= 20 ms (%s)", fw16->second.ms <= 20 ? "met" : "NOT met");
+  if (w16 != f.end()) std::printf(", one-step window <= 50 ms (%s)", w16->second.ms <= 50 ? "met" : "NOT met");
+  if (fw16 != f.end() || w16 != f.end()) std::printf("\n");
   return 0;
 }

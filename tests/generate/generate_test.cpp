@@ -12,6 +12,7 @@
 
 #include "sh/core/error.h"
 #include "sh/core/files.h"
+#include "sh/body/forward.h"
 #include "sh/body/model.h"
 #include "sh/datasets/beat2.h"
 #include "sh/generate/continuity.h"
@@ -259,6 +260,40 @@ TEST(Generate, SeamBlendRampsTheFirstNewTokensFromTheSeed) {
   const int join = g.window_frames();  // window 1's first new frame: hop + seed span
   ASSERT_GT(plain.rows(), join + 8);
   EXPECT_GT((plain.middleRows(join, 8) - blended.middleRows(join, 8)).cwiseAbs().maxCoeff(), 1e-5);
+}
+
+// bfloat16 (Generator::load(..., "bf16")) gives the fp32 motion up to rounding: joint positions
+// through FK within a few centimetres, and the same length and windows.
+TEST(Generate, Bfloat16GivesTheFp32MotionUpToRounding) {
+  const std::vector<float> samples = speech("2_bea_0_81_81");
+  GenerateOptions o;
+  o.emotion = "happiness";
+  const ClipResult a = generate_clip(Generator::load(fixture().gen), samples, o);
+  const Generator half = Generator::load(fixture().gen, "cpu", "bf16");
+  EXPECT_EQ(half.describe()["precision"], "bf16");
+  const ClipResult b = generate_clip(half, samples, o);
+  ASSERT_EQ(a.frames.rows(), b.frames.rows());
+  EXPECT_EQ(a.stats.windows, b.stats.windows);
+  const auto joints = [](const motion::RowMatrixXd& frames) {
+    const motion::DecodedFrames d = motion::decode_frames(frames);
+    return body::joint_positions(body::standin_body(), Eigen::VectorXd::Zero(10), d.poses,
+                                 motion::RowMatrixXd::Zero(d.poses.rows(), 3));
+  };
+  const motion::RowMatrixXd ja = joints(a.frames), jb = joints(b.frames);
+  double sum = 0, worst = 0;
+  for (Eigen::Index t = 0; t < ja.rows(); ++t) {
+    for (Eigen::Index j = 0; j < ja.cols() / 3; ++j) {
+      const double e = (ja.row(t).segment<3>(3 * j) - jb.row(t).segment<3>(3 * j)).norm();
+      sum += e;
+      worst = std::max(worst, e);
+    }
+  }
+  const double mean_mm = 1e3 * sum / double(ja.rows() * (ja.cols() / 3));
+  std::printf("bf16 against fp32: mean joint difference %.2f mm, worst %.1f mm over %lld frames\n", mean_mm,
+              1e3 * worst, static_cast<long long>(ja.rows()));
+  EXPECT_LT(mean_mm, 20.0);
+  EXPECT_GT(mean_mm, 0.0) << "bf16 should round somewhere";
+  EXPECT_SH_ERROR(Generator::load(fixture().gen, "cpu", "fp16"), "--precision", "bf16");
 }
 
 double rss_mb() {

@@ -20,7 +20,7 @@
 
 int main(int argc, char** argv) {
   CLI::App app{"Generate full-body co-speech motion from speech and an emotion"};
-  std::string model, audio, out, report, device = "cpu", betas_from, method;
+  std::string model, audio, out, report, device = "cpu", precision = "fp32", betas_from, method;
   sh::generate::GenerateOptions g;
   int nfe = 1, threads = 2;
   long long seed = 0;
@@ -37,6 +37,8 @@ int main(int argc, char** argv) {
   app.add_option("--betas-from", betas_from, "copy the body shape (betas) from this BEAT2 npz");
   app.add_option("--threads", threads, "torch threads");
   app.add_option("--device", device, "cpu, cuda or cuda:N");
+  app.add_option("--precision", precision, "fp32 (default) or bf16: the networks in bfloat16, about twice as fast")
+      ->check(CLI::IsMember({"fp32", "bf16"}));
   app.add_option("--out", out, "BEAT2 npz to write")->required();
   app.add_option("--report", report, "JSON report");
   CLI11_PARSE(app, argc, argv);
@@ -46,7 +48,7 @@ int main(int argc, char** argv) {
     g.steps = nfe;
     g.method = !method.empty() ? method : nfe <= 1 ? "onestep" : "meanflow_steps";
     const auto t_load = std::chrono::steady_clock::now();
-    const sh::generate::Generator gen = sh::generate::Generator::load(model, device);
+    const sh::generate::Generator gen = sh::generate::Generator::load(model, device, precision);
     gen.check(g);
     const double load_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_load).count();
     const sh::io::Audio speech = sh::io::read_wav_16k(audio);

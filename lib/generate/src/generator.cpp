@@ -37,6 +37,8 @@ struct Generator::Impl {
   std::vector<motion::Part> parts;
   torch::Tensor seed0;  // (1, h, P, D): latents of the train-mean pose
   torch::Device device{torch::kCPU};
+  torch::ScalarType dtype = torch::kFloat32;  // of the networks and their inputs
+  std::string precision = "fp32";
 };
 
 Generator::Generator(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
@@ -44,11 +46,14 @@ Generator::Generator(Generator&&) noexcept = default;
 Generator& Generator::operator=(Generator&&) noexcept = default;
 Generator::~Generator() = default;
 
-Generator Generator::load(const fs::path& run, const std::string& device) {
+Generator Generator::load(const fs::path& run, const std::string& device, const std::string& precision) {
   try {
+    if (precision != "fp32" && precision != "bf16") {
+      throw Error("--precision", "unknown precision '" + precision + "' (fp32 or bf16)");
+    }
     nn::GenModel model = nn::load_gen_model(run, device);
     if (!fs::exists(model.tokenizer)) throw Error(model.tokenizer.string(), "missing: the run's tokenizer copy");
-    nn::RvqTokenizer tok = nn::RvqTokenizer::load(model.tokenizer, device);
+    nn::RvqTokenizer tok = nn::RvqTokenizer::load(model.tokenizer, device, precision);
     const nn::DenoiserConfig& c = model.config;
     if (tok.config().model.code_dim != c.latent_dim || static_cast<int>(tok.parts().size()) != c.parts ||
         tok.config().model.downsample() != c.frames_per_token) {
@@ -56,6 +61,11 @@ Generator Generator::load(const fs::path& run, const std::string& device) {
     }
     auto impl = std::make_unique<Impl>(Impl{std::move(model), std::move(tok), {}, {}, torch::Device(device)});
     impl->parts = impl->tokenizer.parts();
+    impl->precision = precision;
+    if (precision == "bf16") {
+      impl->dtype = torch::kBFloat16;
+      impl->model.net->to(torch::kBFloat16);
+    }
     // The first window's seed: the train-mean pose held for h tokens.
     const int h = impl->model.config.seed_tokens, fpt = impl->model.config.frames_per_token;
     const RowMatrixXd rest = impl->tokenizer.stats().mean.transpose().replicate(h * fpt, 1);
@@ -67,7 +77,7 @@ Generator Generator::load(const fs::path& run, const std::string& device) {
         for (int d = 0; d < c.latent_dim; ++d) seed[0][k][p][d] = lat(k, d);
       }
     }
-    impl->seed0 = seed.to(impl->device);
+    impl->seed0 = seed.to(impl->device, impl->dtype);
     return Generator(std::move(impl));
   } catch (const c10::Error& e) {
     throw std::runtime_error(std::string("libtorch: ") + e.what_without_backtrace());
@@ -94,6 +104,7 @@ nlohmann::json Generator::describe() const {
           {"step", impl_->model.step},
           {"ema_weights", impl_->model.ema},
           {"parameters", nn::count_parameters(*impl_->model.net)},
+          {"precision", impl_->precision},
           {"config", nn::to_json(impl_->model.config)}};
 }
 
@@ -159,7 +170,7 @@ struct Stream::State {
     for (int k = 0; k < W(); ++k) {
       for (int c = 0; c < C; ++c) p[k * C + c] = (f.values(start - k0 + k, c) - norm.mean[c]) / norm.std[c];
     }
-    return out.to(g->device);
+    return out.to(g->device, g->dtype);
   }
 
   // seam_blend_tokens: z0 (1, P, N, D) on the CPU; its tokens from first_new on are new, the
@@ -187,7 +198,8 @@ struct Stream::State {
     t0 = std::chrono::steady_clock::now();
     at::Generator rng = nn::make_generator(o.seed * 1000003ULL + static_cast<uint64_t>(i));
     const torch::Tensor noise =
-        torch::randn({1, c.parts, c.tokens, c.latent_dim}, rng, torch::TensorOptions().dtype(torch::kFloat32)).to(g->device);
+        torch::randn({1, c.parts, c.tokens, c.latent_dim}, rng, torch::TensorOptions().dtype(torch::kFloat32))
+            .to(g->device, g->dtype);
     nn::SampleOptions so;
     so.method = o.method;
     so.steps = o.steps;
@@ -196,14 +208,14 @@ struct Stream::State {
     so.t_max = o.t_max;
     nn::SampleStats ss;
     nn::Denoiser net = g->model.net;  // a handle: the module is shared, sampling does not change it
-    torch::Tensor z0 = nn::sample(net, c, noise, seed, cond, so, &ss).to(torch::kCPU).contiguous();
+    torch::Tensor z0 = nn::sample(net, c, noise, seed, cond, so, &ss).to(torch::kCPU, torch::kFloat32).contiguous();
     stats.nfe += ss.nfe;
     stats.denoise_s += seconds_since(t0);
     const int hop_tokens = o.hop_frames / c.frames_per_token;
     // Append the window's new tokens (window 0: all of them) to the latent stream.
     const int first_new = i == 0 ? 0 : c.tokens - hop_tokens;
     if (i > 0) blend_seam(z0, first_new);
-    seed = nn::seed_tokens(z0.narrow(2, hop_tokens, c.seed_tokens), c.seed_tokens).to(g->device);
+    seed = nn::seed_tokens(z0.narrow(2, hop_tokens, c.seed_tokens), c.seed_tokens).to(g->device, g->dtype);
     const int64_t old_rows = latents.rows();
     latents.conservativeResize(old_rows + c.tokens - first_new, int64_t(c.parts) * c.latent_dim);
     for (int p = 0; p < c.parts; ++p) {

@@ -97,13 +97,28 @@ double perplexity_of(const torch::Tensor& codes, int64_t k) {
 
 }  // namespace
 
+torch::Tensor QuantizerImpl::inference_codebook() {
+  if (is_training() || torch::GradMode::is_enabled()) return projected_codebook();
+  std::vector<int64_t> key;
+  for (const torch::Tensor* t : {&codebook, &proj->weight, &proj->bias}) {
+    key.push_back(reinterpret_cast<int64_t>(t->data_ptr()));
+    key.push_back(t->is_inference() ? -1 : static_cast<int64_t>(t->_version()));
+    key.push_back(static_cast<int64_t>(t->scalar_type()));
+  }
+  if (!cached_.defined() || key != cached_key_) {
+    cached_ = projected_codebook();
+    cached_key_ = std::move(key);
+  }
+  return cached_;
+}
+
 torch::Tensor QuantizerImpl::nearest(const torch::Tensor& x) {
   torch::NoGradGuard no_grad;
-  return distances(x, projected_codebook()).argmin(1);
+  return distances(x, inference_codebook()).argmin(1);
 }
 
 torch::Tensor QuantizerImpl::lookup(const torch::Tensor& codes) {
-  return projected_codebook().index_select(0, codes);
+  return inference_codebook().index_select(0, codes);
 }
 
 QuantizeResult QuantizerImpl::forward(const torch::Tensor& x) {

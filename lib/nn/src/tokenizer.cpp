@@ -30,6 +30,7 @@ struct RvqTokenizer::Impl {
   motion::NormStats stats;
   int64_t step = 0;
   torch::Device device{torch::kCPU};
+  torch::ScalarType dtype = torch::kFloat32;
   std::vector<std::pair<Part, RvqVae>> models;
 };
 
@@ -38,9 +39,13 @@ RvqTokenizer::RvqTokenizer(RvqTokenizer&&) noexcept = default;
 RvqTokenizer& RvqTokenizer::operator=(RvqTokenizer&&) noexcept = default;
 RvqTokenizer::~RvqTokenizer() = default;
 
-RvqTokenizer RvqTokenizer::load(const fs::path& path, const std::string& device) {
+RvqTokenizer RvqTokenizer::load(const fs::path& path, const std::string& device, const std::string& precision) {
+  if (precision != "fp32" && precision != "bf16") {
+    throw Error("--precision", "unknown precision '" + precision + "' (fp32 or bf16)");
+  }
   const Checkpoint c = load_checkpoint(path);
   auto impl = std::make_unique<Impl>();
+  impl->dtype = precision == "bf16" ? torch::kBFloat16 : torch::kFloat32;
   if (!c.meta.contains("config")) throw Error(path.string(), "'__meta__' has no 'config'");
   impl->config = parse_rvq_config(c.meta["config"], path.string() + "[__meta__.config]");
   impl->step = c.meta.value("step", int64_t(0));
@@ -66,7 +71,7 @@ RvqTokenizer RvqTokenizer::load(const fs::path& path, const std::string& device)
     }
     RvqVae model = make_part_model(part, impl->config.model);
     load_module_state(*model, c, name + ".", path);
-    model->to(impl->device);
+    model->to(impl->device, impl->dtype);
     model->eval();
     impl->models.emplace_back(part, model);
   }
@@ -123,7 +128,7 @@ Encoded RvqTokenizer::encode(const RowMatrixXd& frames) const {
   const RowMatrixXd norm = motion::normalize(frames, impl_->stats);
   x.topRows(T) = norm.cast<float>();
   for (int t = T; t < padded; ++t) x.row(t) = x.row(T - 1);
-  const torch::Tensor all = to_tensor(x).to(impl_->device);
+  const torch::Tensor all = to_tensor(x).to(impl_->device, impl_->dtype);
   Encoded out;
   out.frames = T;
   for (auto& [part, model] : impl_->models) {
@@ -156,7 +161,7 @@ RowMatrixXd RvqTokenizer::decode(const Encoded& tokens, bool from_latents, const
     if (!p) continue;
     torch::Tensor y;
     if (from_latents) {
-      y = model->decode_latent(to_tensor(p->latent).to(impl_->device).unsqueeze(0));
+      y = model->decode_latent(to_tensor(p->latent).to(impl_->device, impl_->dtype).unsqueeze(0));
     } else {
       const torch::Tensor codes =
           torch::from_blob(const_cast<int32_t*>(p->codes.data()), {p->codes.rows(), p->codes.cols()}, torch::kInt32)

@@ -69,7 +69,11 @@ struct StreamStats {
 class Generator {
  public:
   // `run`: a train-gen run folder (checkpoint.pt and rvq.pt). sh::Error naming the file.
-  static Generator load(const std::filesystem::path& run, const std::string& device = "cpu");
+  // precision "bf16" runs the denoiser and the RVQ decoders in bfloat16 (oneDNN's AVX-512 BF16
+  // kernels where the CPU has them): about twice as fast, at the accuracy docs/generation.md
+  // measures; "fp32" (the default) is exact to the trained model.
+  static Generator load(const std::filesystem::path& run, const std::string& device = "cpu",
+                        const std::string& precision = "fp32");
   Generator(Generator&&) noexcept;
   Generator& operator=(Generator&&) noexcept;
   ~Generator();
@@ -79,7 +83,7 @@ class Generator {
   int64_t step() const;
   std::vector<std::string> emotions() const;  // the names an emotion option accepts
   int num_speakers() const;                   // valid speaker ids: 1 .. num_speakers - 1, or -1
-  nlohmann::json describe() const;            // config, step, parameters, tokenizer
+  nlohmann::json describe() const;            // config, step, parameters, tokenizer, precision
   // sh::Error("--emotion"/"--speaker": ...) naming the valid values.
   void check(const GenerateOptions& options) const;
 

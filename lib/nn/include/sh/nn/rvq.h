@@ -74,6 +74,15 @@ struct QuantizerImpl : torch::nn::Module {
   RvqModelConfig config;
   torch::nn::Linear proj{nullptr};
   torch::Tensor codebook, code_sum, code_count, inited;
+
+ private:
+  // Decoding (eval mode, no gradient) asks for the projected codebook twice per stage and
+  // call, a K x D x D product (1024 x 128 x 128 at the paper size: 1.2 GFLOP of a window's
+  // three decodes); it is kept while the codebook and the projection are the same tensors at
+  // the same version.
+  torch::Tensor inference_codebook();
+  torch::Tensor cached_;
+  std::vector<int64_t> cached_key_;
 };
 TORCH_MODULE(Quantizer);
 

@@ -40,8 +40,11 @@ void set_torch_threads(int threads);
 
 class RvqTokenizer {
  public:
-  // sh::Error naming the file for a missing, corrupt or mismatched checkpoint.
-  static RvqTokenizer load(const std::filesystem::path& checkpoint, const std::string& device = "cpu");
+  // sh::Error naming the file for a missing, corrupt or mismatched checkpoint. precision: "fp32",
+  // or "bf16" to run the networks in bfloat16 (inputs and outputs stay float; see
+  // docs/generation.md for what it costs in accuracy and saves in time).
+  static RvqTokenizer load(const std::filesystem::path& checkpoint, const std::string& device = "cpu",
+                           const std::string& precision = "fp32");
   RvqTokenizer(RvqTokenizer&&) noexcept;
   RvqTokenizer& operator=(RvqTokenizer&&) noexcept;
   ~RvqTokenizer();
