@@ -30,6 +30,13 @@
 namespace {
 using namespace sh::nn;
 
+// Each part's latents (1, P, N, D) through its RVQ decoder.
+std::vector<torch::Tensor> decode_parts(std::vector<RvqVae>& decoders, const torch::Tensor& z0) {
+  std::vector<torch::Tensor> out;
+  for (size_t p = 0; p < decoders.size(); ++p) out.push_back(decoders[p]->decode_latent(z0.select(1, p)));
+  return out;
+}
+
 struct Fixture {
   Fixture() {
     sh::init_process(2);
@@ -55,11 +62,7 @@ struct Fixture {
       decoders.back()->eval();
     }
   }
-  std::vector<torch::Tensor> decode(const torch::Tensor& z0) {
-    std::vector<torch::Tensor> out;
-    for (size_t p = 0; p < decoders.size(); ++p) out.push_back(decoders[p]->decode_latent(z0.select(1, p)));
-    return out;
-  }
+  std::vector<torch::Tensor> decode(const torch::Tensor& z0) { return decode_parts(decoders, z0); }
   std::map<std::string, DenoiserConfig> configs;
   std::map<std::string, Denoiser> nets;
   std::vector<RvqVae> decoders;
@@ -159,11 +162,7 @@ struct Bf16 {
     noise = f.noise.to(torch::kBFloat16);
     seed = f.seed.to(torch::kBFloat16);
   }
-  torch::Tensor decode(const torch::Tensor& z0) {
-    torch::Tensor last;
-    for (size_t p = 0; p < decoders.size(); ++p) last = decoders[p]->decode_latent(z0.select(1, p));
-    return last;
-  }
+  torch::Tensor decode(const torch::Tensor& z0) { return decode_parts(decoders, z0).back(); }
   Denoiser net{nullptr};
   std::vector<RvqVae> decoders;
   torch::Tensor noise, seed;

@@ -52,7 +52,8 @@ Scored score_clip(const motion::Clip& motion, const datasets::ClipEntry& truth, 
 
 MethodRow evaluate(const std::string& name, const std::vector<datasets::ClipEntry>& truth,
                    const std::function<motion::Clip(const datasets::ClipEntry&)>& motion_of,
-                   const body::BodyModel& body, const BenchmarkOptions& o, const EmotionClassifier* classifier) {
+                   const body::BodyModel& body, const BenchmarkOptions& o, const EmotionClassifier* classifier,
+                   const ClipVisitor& visit) {
   MethodRow row;
   row.name = name;
   std::vector<ClipBeatScore> beats;
@@ -63,6 +64,7 @@ MethodRow evaluate(const std::string& name, const std::vector<datasets::ClipEntr
   for (const datasets::ClipEntry& e : truth) {
     const motion::Clip gt = datasets::read_beat2_npz(e.motion);
     const motion::Clip m = motion_of(e);
+    if (visit) visit(e, m);
     const io::Audio audio = io::read_wav(e.audio);
     if (audio.sample_rate != o.beat.sample_rate) {
       throw Error(e.audio.string(), "audio at " + std::to_string(audio.sample_rate) + " Hz, the protocol needs " +
@@ -114,15 +116,16 @@ std::vector<datasets::ClipEntry> split_clips(const datasets::Beat2Folder& folder
 }
 
 MethodRow evaluate_ground_truth(const std::vector<datasets::ClipEntry>& truth, const body::BodyModel& body,
-                                const BenchmarkOptions& o, const EmotionClassifier* classifier) {
+                                const BenchmarkOptions& o, const EmotionClassifier* classifier,
+                                const ClipVisitor& visit) {
   return evaluate(
       "Ground Truth", truth, [](const datasets::ClipEntry& e) { return datasets::read_beat2_npz(e.motion); }, body, o,
-      classifier);
+      classifier, visit);
 }
 
 MethodRow evaluate_predictions(const std::filesystem::path& folder, const std::vector<datasets::ClipEntry>& truth,
                                const body::BodyModel& body, const BenchmarkOptions& o,
-                               const EmotionClassifier* classifier) {
+                               const EmotionClassifier* classifier, const ClipVisitor& visit) {
   const datasets::Beat2Folder pred = datasets::scan_beat2(folder);
   std::map<std::string, std::filesystem::path> by_id;
   for (const auto& c : pred.clips) {
@@ -162,7 +165,7 @@ MethodRow evaluate_predictions(const std::filesystem::path& folder, const std::v
         }
         return m;
       },
-      body, o, classifier);
+      body, o, classifier, visit);
   row.nfe = nfe;
   // AIST: the generator's own time per sentence, from the per-clip reports `generate --report`
   // leaves beside its motion (<id>.json: timings_s.generate, model load excluded).

@@ -121,3 +121,30 @@ TEST(EvalBenchmark, ToolPrintsTheTableAndFailsCleanly) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("no labelled clips of split 'train'"), std::string::npos) << r.err;
 }
+
+// --fgd through the tool: features taken while the metrics read each clip (one read per file);
+// a copy of the ground truth scores 0, a still body more.
+TEST(EvalBenchmark, ToolScoresFgdWithATrainedExtractor) {
+  SH_REQUIRE_SHARED(npz, "beat2-sample/2_scott_0_1_1.npz");
+  SH_REQUIRE_SHARED(wav, "beat2-sample/2_scott_0_1_1.wav");
+  const Folders f = make_folders(npz, wav, "eval_fgd");
+  const fs::path run = f.data.parent_path() / "fgd";
+  auto r = sh::testing::run_tool("socialhumanoid-train-fgd", {"--data", f.data.string(), "--out", run.string(),
+                                                                "--splits", "test", "--max-steps", "6",
+                                                                "--check-splits", "none"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const fs::path report = f.data.parent_path() / "r.json";
+  r = sh::testing::run_tool("socialhumanoid-eval", {"--data", f.data.string(), "--pred", f.copy.string(), "--pred",
+                                                    f.still.string(), "--no-emotion", "--fgd", run.string(),
+                                                    "--report", report.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ifstream in(report);
+  const nlohmann::json j = nlohmann::json::parse(in);
+  const auto& m = j["metrics"]["methods"];
+  ASSERT_EQ(m.size(), 3u);
+  EXPECT_TRUE(m[0]["fgd"].is_null()) << "the ground truth row has no FGD";
+  EXPECT_NEAR(m[1]["fgd"].get<double>(), 0.0, 1e-9);
+  EXPECT_GT(m[2]["fgd"].get<double>(), 1e-6);
+  EXPECT_EQ(j["metrics"]["fgd_extractor_step"], 6);
+}
+

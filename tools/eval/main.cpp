@@ -11,10 +11,10 @@
 // (trained on the corpus' train split unless a saved one is given) names each clip's emotion.
 // FGD: with --fgd, the Frechet distance between the ground truth's and each method's features
 // from a trained extractor (`socialhumanoid train-fgd`), pooled over the split.
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <functional>
-#include <map>
 #include <iostream>
 #include <memory>
 #include <string>
@@ -75,33 +75,39 @@ int main(int argc, char** argv) {
       if (!save_model.empty()) classifier->save(save_model);
     }
 
+    // FGD: features of every scored clip, taken while the metrics read it, pooled per row.
+    std::unique_ptr<sh::fgd::FgdExtractor> fx;
+    if (!fgd_run.empty()) fx = std::make_unique<sh::fgd::FgdExtractor>(sh::fgd::FgdExtractor::load(fgd_run));
+    std::vector<sh::motion::RowMatrixXd> features;
+    double fgd_s = 0;
+    const sh::eval::ClipVisitor visit = [&](const sh::datasets::ClipEntry&, const sh::motion::Clip& m) {
+      const auto t0 = std::chrono::steady_clock::now();
+      features.push_back(fx->features(m));
+      fgd_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    };
+    const auto pooled = [&] {
+      sh::motion::RowMatrixXd all = sh::motion::stack_rows(features, features.front().cols());
+      features.clear();
+      return all;
+    };
     std::vector<sh::eval::MethodRow> rows;
+    sh::motion::RowMatrixXd gt_features;
     {
       sh::ScopedTimer t(report, "ground_truth");
-      rows.push_back(sh::eval::evaluate_ground_truth(truth, body, options, classifier.get()));
+      rows.push_back(sh::eval::evaluate_ground_truth(truth, body, options, classifier.get(),
+                                                     fx ? visit : sh::eval::ClipVisitor()));
+      if (fx) gt_features = pooled();
     }
     for (const std::string& p : preds) {
       sh::ScopedTimer t(report, "pred:" + p);
-      rows.push_back(sh::eval::evaluate_predictions(p, truth, body, options, classifier.get()));
+      rows.push_back(sh::eval::evaluate_predictions(p, truth, body, options, classifier.get(),
+                                                    fx ? visit : sh::eval::ClipVisitor()));
+      if (fx) rows.back().fgd = sh::eval::frechet_distance(gt_features, pooled());
     }
-    if (!fgd_run.empty()) {
-      sh::ScopedTimer t(report, "fgd");
-      const sh::fgd::FgdExtractor fx = sh::fgd::FgdExtractor::load(fgd_run);
-      auto pooled = [&](const std::function<std::filesystem::path(const sh::datasets::ClipEntry&)>& file_of) {
-        std::vector<sh::motion::RowMatrixXd> parts;
-        for (const auto& e : truth) parts.push_back(fx.features(sh::datasets::read_beat2_npz(file_of(e))));
-        return sh::motion::stack_rows(parts, parts.front().cols());
-      };
-      const sh::motion::RowMatrixXd gt = pooled([](const sh::datasets::ClipEntry& e) { return e.motion; });
-      for (size_t i = 0; i < preds.size(); ++i) {
-        const sh::datasets::Beat2Folder pf = sh::datasets::scan_beat2(preds[i]);
-        std::map<std::string, std::filesystem::path> by_id;
-        for (const auto& c : pf.clips) by_id[c.id] = c.motion;
-        rows[i + 1].fgd = sh::eval::frechet_distance(
-            gt, pooled([&](const sh::datasets::ClipEntry& e) { return by_id.at(e.id); }));
-      }
+    if (fx) {
+      report.add_timing("fgd_features", fgd_s);
       report.inputs()["fgd"] = fgd_run;
-      report.metrics()["fgd_extractor_step"] = fx.step();
+      report.metrics()["fgd_extractor_step"] = fx->step();
     }
     const std::string table = sh::eval::format_table(rows, format);
     std::fputs(table.c_str(), stdout);

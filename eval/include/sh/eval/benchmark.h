@@ -47,13 +47,18 @@ struct MethodRow {
 // The clips of `split` that have both motion and audio; sh::Error if there are none.
 std::vector<datasets::ClipEntry> split_clips(const datasets::Beat2Folder& folder, const std::string& split);
 
+// Called with each scored clip's motion, in the order of `truth`: what else a caller measures on
+// the same motion (the tool's FGD features) needs no second read of the files.
+using ClipVisitor = std::function<void(const datasets::ClipEntry& truth, const motion::Clip& motion)>;
+
 // Ground truth scored like a method (the table's first row).
 MethodRow evaluate_ground_truth(const std::vector<datasets::ClipEntry>& truth, const body::BodyModel& body,
-                                const BenchmarkOptions& options, const EmotionClassifier* classifier);
+                                const BenchmarkOptions& options, const EmotionClassifier* classifier,
+                                const ClipVisitor& visit = {});
 // One prediction folder (flat or BEAT2 layout) against the ground truth.
 MethodRow evaluate_predictions(const std::filesystem::path& folder, const std::vector<datasets::ClipEntry>& truth,
                                const body::BodyModel& body, const BenchmarkOptions& options,
-                               const EmotionClassifier* classifier);
+                               const EmotionClassifier* classifier, const ClipVisitor& visit = {});
 
 // The emotion classifier trained on the corpus' `split` ground truth (e.g. "train").
 EmotionClassifier train_emotion_classifier(const datasets::Beat2Folder& folder, const std::string& split,
