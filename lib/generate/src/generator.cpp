@@ -48,9 +48,6 @@ Generator::~Generator() = default;
 
 Generator Generator::load(const fs::path& run, const std::string& device, const std::string& precision) {
   try {
-    if (precision != "fp32" && precision != "bf16") {
-      throw Error("--precision", "unknown precision '" + precision + "' (fp32 or bf16)");
-    }
     nn::GenModel model = nn::load_gen_model(run, device);
     if (!fs::exists(model.tokenizer)) throw Error(model.tokenizer.string(), "missing: the run's tokenizer copy");
     nn::RvqTokenizer tok = nn::RvqTokenizer::load(model.tokenizer, device, precision);

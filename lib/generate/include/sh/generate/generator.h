@@ -48,9 +48,9 @@ struct GenerateOptions {
   // the first B keeps (k + 1) / (B + 1) of itself and takes the rest from the seed's last token,
   // so a jump between the seed and what the denoiser made of it is spread over B + 1 token steps
   // instead of one frame step. Only tokens no decode has read are changed: streaming and
-  // chunked decoding stay equal to one decode of the whole stream. 0: none. 2 by default: on a
-  // 10-minute stream it took the worst join from above the in-window p99 to below it
-  // (docs/generation.md).
+  // chunked decoding stay equal to one decode of the whole stream. 0: none. 2 by default: on
+  // models/demo's 10-minute stream it lowers the mean join step from 1.18 to 0.75 m/s and the
+  // worst from 3.02 to 2.79 (docs/generation.md).
   int seam_blend_tokens = 2;
 };
 
@@ -70,8 +70,9 @@ class Generator {
  public:
   // `run`: a train-gen run folder (checkpoint.pt and rvq.pt). sh::Error naming the file.
   // precision "bf16" runs the denoiser and the RVQ decoders in bfloat16 (oneDNN's AVX-512 BF16
-  // kernels where the CPU has them): about twice as fast, at the accuracy docs/generation.md
-  // measures; "fp32" (the default) is exact to the trained model.
+  // kernels where the CPU has them): a paper-size window in two thirds of the fp32 time, at the
+  // accuracy docs/generation.md measures; "fp32" (the default) is exact to the trained model.
+  // sh::Error("--precision") for any other name (from the tokenizer's load).
   static Generator load(const std::filesystem::path& run, const std::string& device = "cpu",
                         const std::string& precision = "fp32");
   Generator(Generator&&) noexcept;
