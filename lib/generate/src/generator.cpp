@@ -170,13 +170,13 @@ struct Stream::State {
     return out.to(g->device, g->dtype);
   }
 
-  // seam_blend_tokens: z0 (1, P, N, D) on the CPU; its tokens from first_new on are new, the
-  // stream's last token (the seed's last) comes before them.
+  // seam_blend_tokens, in place: z0 (1, P, N, D), float on the CPU and the window's own tensor
+  // (nn::sample returns a fresh one); its tokens from first_new on are new, the stream's last
+  // token (the seed's last) comes before them.
   void blend_seam(torch::Tensor& z0, int first_new) {
     const nn::DenoiserConfig& c = g->model.config;
     const int B = o.seam_blend_tokens;
     if (B <= 0 || first_new >= c.tokens || latents.rows() == 0) return;
-    z0 = z0.clone();  // the sampler's output may share storage with its inputs
     for (int p = 0; p < c.parts; ++p) {
       Eigen::Map<motion::RowMatrixXf> m(z0[0][p].data_ptr<float>(), c.tokens, c.latent_dim);
       const Eigen::RowVectorXf last = latents.block(latents.rows() - 1, int64_t(p) * c.latent_dim, 1, c.latent_dim);
