@@ -80,11 +80,14 @@ int main(int argc, char** argv) {
     if (!fgd_run.empty()) fx = std::make_unique<sh::fgd::FgdExtractor>(sh::fgd::FgdExtractor::load(fgd_run));
     std::vector<sh::motion::RowMatrixXd> features;
     double fgd_s = 0;
-    const sh::eval::ClipVisitor visit = [&](const sh::datasets::ClipEntry&, const sh::motion::Clip& m) {
-      const auto t0 = std::chrono::steady_clock::now();
-      features.push_back(fx->features(m));
-      fgd_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    };
+    sh::eval::ClipVisitor visit;  // none without --fgd
+    if (fx) {
+      visit = [&](const sh::datasets::ClipEntry&, const sh::motion::Clip& m) {
+        const auto t0 = std::chrono::steady_clock::now();
+        features.push_back(fx->features(m));
+        fgd_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      };
+    }
     const auto pooled = [&] {
       sh::motion::RowMatrixXd all = sh::motion::stack_rows(features, features.front().cols());
       features.clear();
@@ -94,14 +97,12 @@ int main(int argc, char** argv) {
     sh::motion::RowMatrixXd gt_features;
     {
       sh::ScopedTimer t(report, "ground_truth");
-      rows.push_back(sh::eval::evaluate_ground_truth(truth, body, options, classifier.get(),
-                                                     fx ? visit : sh::eval::ClipVisitor()));
+      rows.push_back(sh::eval::evaluate_ground_truth(truth, body, options, classifier.get(), visit));
       if (fx) gt_features = pooled();
     }
     for (const std::string& p : preds) {
       sh::ScopedTimer t(report, "pred:" + p);
-      rows.push_back(sh::eval::evaluate_predictions(p, truth, body, options, classifier.get(),
-                                                    fx ? visit : sh::eval::ClipVisitor()));
+      rows.push_back(sh::eval::evaluate_predictions(p, truth, body, options, classifier.get(), visit));
       if (fx) rows.back().fgd = sh::eval::frechet_distance(gt_features, pooled());
     }
     if (fx) {
