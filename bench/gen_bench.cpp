@@ -11,6 +11,7 @@
 // Set OMP_WAIT_POLICY=PASSIVE on a machine shared with other jobs.
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -19,6 +20,7 @@
 #include <string>
 
 #include <benchmark/benchmark.h>
+#include <torch/csrc/autograd/profiler_legacy.h>
 
 #include "sh/core/runtime.h"
 #include "sh/nn/denoiser.h"
@@ -276,6 +278,50 @@ void BM_GemmSt(benchmark::State& s) { gemm(s, 96, 256, 1024, false); }
 void BM_GemmCross(benchmark::State& s) { gemm(s, 32, 768, 3072, false); }
 void BM_GemmStOneDnn(benchmark::State& s) { gemm(s, 96, 256, 1024, true); }
 void BM_GemmCrossOneDnn(benchmark::State& s) { gemm(s, 32, 768, 3072, true); }
+
+// `bench_gen --profile`: where one forward's time goes, op by op. Runs the fp32 and the bf16
+// forward `reps` times under libtorch's (legacy) profiler and prints, per op name, the self time
+// (the op's span minus the ops it called) per forward, largest first. Thread-pool work done for
+// an op is inside its span on the calling thread.
+void profile_forward(const char* label, Denoiser& net, const torch::Tensor& noise, const torch::Tensor& seed,
+                     const Condition& cond, torch::ScalarType dtype, int reps) {
+  namespace prof = torch::autograd::profiler;
+  c10::InferenceMode im;
+  const auto t = torch::ones({1}, dtype), r = torch::zeros({1}, dtype),
+             g = torch::tensor({{1.8, 0.0, 1.0}}).to(dtype);
+  for (int i = 0; i < 3; ++i) net->forward(noise, t, r, g, seed, cond);
+  prof::enableProfilerLegacy(torch::profiler::impl::ProfilerConfig(torch::profiler::impl::ProfilerState::CPU));
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < reps; ++i) net->forward(noise, t, r, g, seed, cond);
+  const double wall = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / reps;
+  const auto lists = prof::disableProfilerLegacy();
+  std::map<std::string, std::pair<double, int>> self;  // name -> (us, calls)
+  double top_level = 0;
+  for (const auto& events : lists) {
+    struct Open { const prof::LegacyEvent* e; double child_us; };
+    std::vector<Open> stack;
+    for (const auto& e : events) {
+      if (e.kindStr() == "push") stack.push_back({&e, 0.0});
+      if (e.kindStr() != "pop" || stack.empty()) continue;
+      const Open o = stack.back();
+      stack.pop_back();
+      const double us = o.e->cpuElapsedUs(e);
+      auto& s = self[o.e->name()];
+      s.first += us - o.child_us;
+      s.second += 1;
+      if (stack.empty()) top_level += us; else stack.back().child_us += us;
+    }
+  }
+  std::vector<std::pair<double, std::string>> order;
+  for (const auto& [name, s] : self) order.push_back({s.first, name});
+  std::sort(order.rbegin(), order.rend());
+  std::printf("\n%s: %.2f ms wall per forward under the profiler, %.2f ms inside ops (calling thread)\n", label, wall,
+              top_level / reps / 1e3);
+  std::printf("  %-40s %10s %8s\n", "op", "self ms", "calls");
+  for (size_t i = 0; i < order.size() && i < 25; ++i)
+    std::printf("  %-40s %10.3f %8.1f\n", order[i].second.c_str(), order[i].first / reps / 1e3,
+                double(self[order[i].second].second) / reps);
+}
 BENCHMARK(BM_GemmSt)->Unit(benchmark::kMicrosecond)->UseRealTime()->MinTime(0.5);
 BENCHMARK(BM_GemmCross)->Unit(benchmark::kMicrosecond)->UseRealTime()->MinTime(0.5);
 BENCHMARK(BM_GemmStOneDnn)->Unit(benchmark::kMicrosecond)->UseRealTime()->MinTime(0.5);
@@ -348,6 +394,14 @@ int main(int argc, char** argv) {
     execv("/proc/self/exe", argv);  // returns only on failure: then run as is
   }
   std::printf("OPENBLAS_CORETYPE=%s\n", std::getenv("OPENBLAS_CORETYPE") ? std::getenv("OPENBLAS_CORETYPE") : "(unset)");
+  for (int i = 1; i < argc; ++i) {
+    if (std::string(argv[i]) != "--profile") continue;
+    auto& f = fixture();
+    profile_forward("denoiser forward fp32", f.nets.at("imf"), f.noise, f.seed, f.cond, torch::kFloat, 50);
+    auto& b = bf16();
+    profile_forward("denoiser forward bf16", b.net, b.noise, b.seed, b.cond, torch::kBFloat16, 50);
+    return 0;
+  }
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();

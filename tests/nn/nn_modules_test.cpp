@@ -149,6 +149,22 @@ TEST(RvqVae, LatentsDecodeAsTheirCodes) {
   EXPECT_LT((a - b).abs().max().item<double>(), 1e-4);
 }
 
+// Decoding without autograd runs the convolutions through oneDNN directly (1.13 picks slower
+// kernels for batch 1): the same motion as the autograd path, up to float rounding.
+TEST(RvqVae, DecodingWithoutAutogradEqualsTheAutogradPath) {
+  torch::manual_seed(6);
+  RvqVae m = make_part_model(motion::Part::kUpper, tiny());
+  m->train();
+  for (int i = 0; i < 3; ++i) m->forward(torch::randn({4, 16, 78}));
+  m->eval();
+  const torch::Tensor z = m->encode_latent(torch::randn({1, 32, 78})).detach();
+  const torch::Tensor with_grad = m->decode_latent(z);
+  torch::NoGradGuard no_grad;
+  const torch::Tensor without = m->decode_latent(z);
+  EXPECT_GT(with_grad.abs().max().item<double>(), 0.01);
+  EXPECT_LT((with_grad - without).abs().max().item<double>(), 1e-5);
+}
+
 // A tiny checkpoint as the trainer writes it.
 Checkpoint tiny_checkpoint(const RvqConfig& cfg) {
   Checkpoint c;

@@ -1,5 +1,7 @@
 #include "sh/nn/denoiser.h"
 
+#include "fast_ops.h"
+
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -56,20 +58,27 @@ torch::Tensor timestep_embedding(const torch::Tensor& t, int dim) {
 Rope::Rope(int n, int head_dim) {
   auto inv = torch::pow(10000.0, -torch::arange(0, head_dim, 2, torch::kFloat) / head_dim);  // (hd/2)
   auto ang = torch::outer(torch::arange(n, torch::kFloat), inv);                               // (n, hd/2)
-  auto full = torch::cat({ang, ang}, -1);
-  cos = torch::cos(full);
-  sin = torch::sin(full);
+  cos = torch::cos(torch::cat({ang, ang}, -1));
+  sin = torch::cat({-torch::sin(ang), torch::sin(ang)}, -1);
 }
 
 torch::Tensor Rope::apply(const torch::Tensor& x) const {
-  auto c = cos, s = sin;
-  if (c.scalar_type() != x.scalar_type() || c.device() != x.device()) {
-    c = c.to(x.device(), x.scalar_type());
-    s = s.to(x.device(), x.scalar_type());
+  const torch::Tensor* c = &cos;
+  const torch::Tensor* s = &sin;
+  if (cos.scalar_type() != x.scalar_type() || cos.device() != x.device()) {
+    if (!cos_cast.defined() || cos_cast.scalar_type() != x.scalar_type() || cos_cast.device() != x.device()) {
+      // Outside any inference mode, so the kept tables can also meet ordinary tensors later.
+      c10::InferenceMode off(false);
+      torch::NoGradGuard no_grad;
+      cos_cast = cos.to(x.device(), x.scalar_type());
+      sin_cast = sin.to(x.device(), x.scalar_type());
+    }
+    c = &cos_cast;
+    s = &sin_cast;
   }
   const int64_t half = x.size(-1) / 2;
-  auto rot = torch::cat({-x.narrow(-1, half, half), x.narrow(-1, 0, half)}, -1);
-  return x * c + rot * s;
+  auto swapped = torch::cat({x.narrow(-1, half, half), x.narrow(-1, 0, half)}, -1);
+  return x * *c + swapped * *s;
 }
 
 AttentionImpl::AttentionImpl(int dim_, int heads_, double dropout_, bool cross_)
@@ -89,27 +98,35 @@ torch::Tensor AttentionImpl::forward(const torch::Tensor& q_in, const torch::Ten
   torch::Tensor qh, kh, vh;  // (N, H, L, hd)
   if (cross) {
     const int64_t lk = kv_in.size(1);
-    qh = q(q_in).view({n, lq, heads, hd}).transpose(1, 2);
-    auto kvh = kv(kv_in).view({n, lk, 2, heads, hd}).permute({2, 0, 3, 1, 4});
+    qh = linear(q, q_in).view({n, lq, heads, hd}).transpose(1, 2);
+    auto kvh = linear(kv, kv_in).view({n, lk, 2, heads, hd}).permute({2, 0, 3, 1, 4});
     kh = kvh[0];
     vh = kvh[1];
   } else {
-    auto all = qkv(q_in).view({n, lq, 3, heads, hd}).permute({2, 0, 3, 1, 4});
+    auto all = linear(qkv, q_in).view({n, lq, 3, heads, hd}).permute({2, 0, 3, 1, 4});
     qh = all[0];
     kh = all[1];
     vh = all[2];
   }
   if (rope_q) qh = rope_q->apply(qh);
   if (rope_k) kh = rope_k->apply(kh);
+  const int64_t lk = kh.size(2);
+  const double scale = 1.0 / std::sqrt(static_cast<double>(hd));
+  if (lq * lk <= 16) {
+    // A few keys (the parts): scores and the weighted sum as broadcast products and sums.
+    auto att = torch::softmax((qh.unsqueeze(-2) * kh.unsqueeze(-3)).sum(-1) * scale, -1);  // (N, H, Lq, Lk)
+    if (dropout > 0 && is_training()) att = F::dropout(att, F::DropoutFuncOptions().p(dropout).training(true));
+    auto o = (att.unsqueeze(-1) * vh.unsqueeze(-3)).sum(-2);  // (N, H, Lq, hd)
+    return linear(out, o.transpose(1, 2).reshape({n, lq, dim}));
+  }
   // 3-D bmm over (N * H) rather than 4-D matmul (measured 5-10x slower in a microbenchmark,
   // ../shared/reference/stack-feasibility.md).
-  const int64_t lk = kh.size(2);
   auto q3 = qh.reshape({n * heads, lq, hd}), k3 = kh.reshape({n * heads, lk, hd}), v3 = vh.reshape({n * heads, lk, hd});
-  auto att = torch::bmm(q3, k3.transpose(1, 2)) * (1.0 / std::sqrt(static_cast<double>(hd)));
+  auto att = torch::bmm(q3, k3.transpose(1, 2)) * scale;
   att = torch::softmax(att, -1);
   if (dropout > 0 && is_training()) att = F::dropout(att, F::DropoutFuncOptions().p(dropout).training(true));
   auto o = torch::bmm(att, v3).view({n, heads, lq, hd}).transpose(1, 2).reshape({n, lq, dim});
-  return out(o);
+  return linear(out, o);
 }
 
 MlpImpl::MlpImpl(int dim, int hidden, double dropout_) : dropout(dropout_) {
@@ -118,9 +135,9 @@ MlpImpl::MlpImpl(int dim, int hidden, double dropout_) : dropout(dropout_) {
 }
 
 torch::Tensor MlpImpl::forward(const torch::Tensor& x) {
-  auto h = torch::gelu(fc1(x));
+  auto h = torch::gelu(linear(fc1, x));
   if (dropout > 0 && is_training()) h = F::dropout(h, F::DropoutFuncOptions().p(dropout).training(true));
-  return fc2(h);
+  return linear(fc2, h);
 }
 
 torch::Tensor drop_path(const torch::Tensor& x, double p, bool training) {
@@ -140,8 +157,9 @@ CrossBlockImpl::CrossBlockImpl(int dim, int heads, int hidden, double dropout, d
 }
 
 torch::Tensor CrossBlockImpl::forward(const torch::Tensor& x, const torch::Tensor& cond, const Rope& rope) {
-  auto h = x + drop_path(attn(norm1(x), norm_c(cond), &rope, &rope), drop_path_rate, is_training());
-  return h + drop_path(mlp(norm2(h)), drop_path_rate, is_training());
+  auto h = x + drop_path(attn(layer_norm(norm1, x), layer_norm(norm_c, cond), &rope, &rope), drop_path_rate,
+                         is_training());
+  return h + drop_path(mlp(layer_norm(norm2, h)), drop_path_rate, is_training());
 }
 
 SpatialTemporalBlockImpl::SpatialTemporalBlockImpl(const DenoiserConfig& c, double dp)
@@ -164,16 +182,16 @@ torch::Tensor SpatialTemporalBlockImpl::forward(const torch::Tensor& x_in, const
   const int64_t b = x_in.size(0), p = x_in.size(1), t = x_in.size(2), d = x_in.size(3);
   auto x = x_in;
   if (temporal) {
-    auto h = norm_t(x).reshape({b * p, t, d});
+    auto h = layer_norm(norm_t, x).reshape({b * p, t, d});
     auto a = attn_t->forward(h, torch::Tensor(), &rope_time, &rope_time).view({b, p, t, d});
     x = x + drop_path(a, drop_path_rate, is_training());
   }
   if (spatial) {
-    auto h = norm_s(x).transpose(1, 2).reshape({b * t, p, d});
+    auto h = layer_norm(norm_s, x).transpose(1, 2).reshape({b * t, p, d});
     auto a = attn_s->forward(h, torch::Tensor(), &rope_part, &rope_part).view({b, t, p, d}).transpose(1, 2);
     x = x + drop_path(a, drop_path_rate, is_training());
   }
-  return x + drop_path(mlp(norm_m(x)), drop_path_rate, is_training());
+  return x + drop_path(mlp(layer_norm(norm_m, x)), drop_path_rate, is_training());
 }
 
 AudioEncoderImpl::AudioEncoderImpl(const DenoiserConfig& c) : frames_per_token(c.frames_per_token) {
@@ -191,10 +209,10 @@ AudioEncoderImpl::AudioEncoderImpl(const DenoiserConfig& c) : frames_per_token(c
 }
 
 torch::Tensor AudioEncoderImpl::forward(const torch::Tensor& audio) {
-  auto x = torch::gelu(conv_in(audio.transpose(1, 2)));
-  x = x + conv2(torch::gelu(conv1(x)));
-  x = x + conv4(torch::gelu(conv3(x)));
-  x = conv_out(torch::gelu(x));                                    // (B, cond_dim, T*4)
+  auto x = torch::gelu(conv1d(conv_in, audio.transpose(1, 2)));
+  x = x + conv1d(conv2, torch::gelu(conv1d(conv1, x)));
+  x = x + conv1d(conv4, torch::gelu(conv1d(conv3, x)));
+  x = conv1d(conv_out, torch::gelu(x));                                    // (B, cond_dim, T*4)
   x = F::avg_pool1d(x, F::AvgPool1dFuncOptions(frames_per_token));  // (B, cond_dim, T)
   return x.transpose(1, 2);
 }
@@ -288,7 +306,7 @@ DenoiserOutput DenoiserImpl::forward_encoded(const torch::Tensor& z, const torch
                          -1);
   emb = emb + guide_fc2(torch::silu(guide_fc1(gemb)));
   if (cf.seed_tokens > 0) emb = emb + seed_proj(seed.reshape({B, -1}));
-  h = fuse(torch::cat({h, emb.view({B, 1, 1, d}).expand({B, P, T, d})}, -1));
+  h = linear(fuse, torch::cat({h, emb.view({B, 1, 1, d}).expand({B, P, T, d})}, -1));
   h = rope_tokens.apply(h);
 
   if (!cross->is_empty()) {
@@ -297,7 +315,7 @@ DenoiserOutput DenoiserImpl::forward_encoded(const torch::Tensor& z, const torch
     h = hc.view({B, T, P, d}).permute({0, 2, 1, 3});
   }
   for (const auto& m : *st) h = m->as<SpatialTemporalBlock>()->forward(h, rope_time, rope_part);
-  h = norm_out(h);
+  h = layer_norm(norm_out, h);
   return {part_linear(h, u_w, u_b), part_linear(h, v_w, v_b)};
 }
 

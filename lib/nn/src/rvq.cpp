@@ -1,5 +1,7 @@
 #include "sh/nn/rvq.h"
 
+#include "fast_ops.h"
+
 #include <cmath>
 
 namespace sh::nn {
@@ -14,7 +16,7 @@ ResBlockImpl::ResBlockImpl(int width, int dilation, double dropout) {
 }
 
 torch::Tensor ResBlockImpl::forward(const torch::Tensor& x) {
-  return x + drop(conv2(torch::relu(conv1(torch::relu(x)))));
+  return x + drop(conv1d(conv2, torch::relu(conv1d(conv1, torch::relu(x)))));
 }
 
 Resnet1DImpl::Resnet1DImpl(int width, int depth, int growth, double dropout) {
@@ -42,7 +44,20 @@ EncoderImpl::EncoderImpl(int in_dims, const RvqModelConfig& c) {
   register_module("net", net);
 }
 
-torch::Tensor EncoderImpl::forward(torch::Tensor x) { return net->forward(x); }
+namespace {
+// The Sequential's forward, with every convolution through conv1d (fast_ops.h).
+torch::Tensor run_layers(torch::nn::Sequential& net, torch::Tensor x) {
+  for (auto& layer : *net) {
+    if (auto conv = std::dynamic_pointer_cast<torch::nn::Conv1dImpl>(layer.ptr()))
+      x = conv1d(torch::nn::Conv1d(conv), x);
+    else
+      x = layer.forward(x);
+  }
+  return x;
+}
+}  // namespace
+
+torch::Tensor EncoderImpl::forward(torch::Tensor x) { return run_layers(net, x); }
 
 DecoderImpl::DecoderImpl(int out_dims, const RvqModelConfig& c) {
   const int w = c.width;
@@ -60,7 +75,7 @@ DecoderImpl::DecoderImpl(int out_dims, const RvqModelConfig& c) {
   register_module("net", net);
 }
 
-torch::Tensor DecoderImpl::forward(torch::Tensor x) { return net->forward(x); }
+torch::Tensor DecoderImpl::forward(torch::Tensor x) { return run_layers(net, x); }
 
 QuantizerImpl::QuantizerImpl(const RvqModelConfig& c) : config(c) {
   const int K = c.codebook_size, D = c.code_dim;

@@ -119,6 +119,41 @@ TEST(Denoiser, OutputShapesAndInputChecks) {
   EXPECT_LT(n, 40'000'000);
 }
 
+// Attention over 3 keys (the parts) takes broadcast products and sums, over more keys batched
+// matmuls: both must be softmax(q k^T / sqrt(hd)) v of the fused projection.
+TEST(Attention, BothFormsAreScaledDotProductAttention) {
+  torch::manual_seed(0);
+  const int dim = 16, heads = 2, hd = dim / heads;
+  Attention attn(dim, heads, 0.0, false);
+  attn->eval();
+  for (int64_t len : {3, 9}) {
+    const auto x = torch::randn({4, len, dim});
+    const auto got = attn->forward(x, torch::Tensor(), nullptr, nullptr);
+    auto qkv = torch::matmul(x, attn->qkv->weight.t()) + attn->qkv->bias;  // (4, L, 3 dim)
+    auto split = [&](int i) { return qkv.narrow(-1, i * dim, dim).view({4, len, heads, hd}).transpose(1, 2); };
+    auto att = torch::softmax(torch::matmul(split(0), split(1).transpose(-1, -2)) / std::sqrt(double(hd)), -1);
+    auto o = torch::matmul(att, split(2)).transpose(1, 2).reshape({4, len, dim});
+    const auto want = torch::matmul(o, attn->out->weight.t()) + attn->out->bias;
+    EXPECT_LT(max_diff(got, want), 1e-5) << len << " keys";
+  }
+}
+
+// Without autograd the convolutions run oneDNN directly and the linears as addmm: the same
+// outputs as the autograd path, up to float rounding.
+TEST(Denoiser, InferenceKernelsGiveTheAutogradForward) {
+  torch::manual_seed(0);
+  const DenoiserConfig c = tiny();
+  Denoiser net(c);
+  net->eval();
+  const auto in = inputs(c, 2);
+  const auto with_grad = run(net, in);
+  torch::NoGradGuard no_grad;
+  const auto without = run(net, in);
+  EXPECT_GT(with_grad.u.abs().max().item<double>(), 0.1);
+  EXPECT_LT(max_diff(with_grad.u, without.u), 1e-5);
+  EXPECT_LT(max_diff(with_grad.v, without.v), 1e-5);
+}
+
 TEST(Denoiser, AblationsRemoveTheirBlocks) {
   torch::manual_seed(0);
   Denoiser full(tiny());

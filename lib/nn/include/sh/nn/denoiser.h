@@ -18,7 +18,8 @@
 //            x += DP(spatial attention over P per token, part-axis RoPE); x += DP(MLP); pre-norm
 //   heads    final LayerNorm, per-part Linear(d -> D) heads u and v
 // Attention is written from matmul and softmax so libtorch's forward-mode AD (the exact JVP of
-// flow.h) goes through every op. The ablations (temporal_attention, spatial_attention,
+// flow.h) goes through every op; over the 3 parts it is broadcast products and sums, as 3 x 3
+// batched matmuls are slow in 1.13 (376 us fp32 for the (384, 3, 64) batch, bench_gen --profile). The ablations (temporal_attention, spatial_attention,
 // affect_condition) leave the corresponding sub-modules out.
 #pragma once
 
@@ -43,13 +44,15 @@ struct DenoiserOutput {
 // frequencies exp(-ln(1e4) k / (dim/2)).
 torch::Tensor timestep_embedding(const torch::Tensor& t, int dim);
 
-// Rotary position embedding over one axis: cos/sin tables (n, head_dim), rotate-half form.
+// Rotary position embedding over one axis, rotate-half form: x * cos + swap_halves(x) * sin
+// with the sign of the rotation folded into the sin table ([-sin | sin]), tables (n, head_dim).
 struct Rope {
   Rope() = default;
   Rope(int n, int head_dim);
-  // x (..., n, head_dim) -> rotated; the tables are cast to x's dtype/device when they differ.
+  // x (..., n, head_dim) -> rotated. The tables are cast to x's dtype/device once and kept.
   torch::Tensor apply(const torch::Tensor& x) const;
   torch::Tensor cos, sin;
+  mutable torch::Tensor cos_cast, sin_cast;  // the last cast (bfloat16 generation)
 };
 
 // Multi-head attention from matmul/softmax. q_in (N, Lq, dim), kv_in (N, Lk, dim).
