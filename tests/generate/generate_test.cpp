@@ -305,6 +305,23 @@ double rss_mb() {
   return resident * 4096.0 / (1024.0 * 1024.0);
 }
 
+// The meter on a made stream: the right elbow turning at a constant rate, one join with a jump.
+TEST(Continuity, FindsTheJoinThatJumpsAndCountsJoinsAboveTheInsideP99) {
+  const int hop = 112, seed_frames = 16, frames = seed_frames + 4 * hop + 10;
+  motion::RowMatrixXd poses = motion::RowMatrixXd::Zero(frames, 165), trans = motion::RowMatrixXd::Zero(frames, 3);
+  for (int t = 0; t < frames; ++t) poses(t, 19 * 3 + 2) = 0.01 * t + (t >= seed_frames + 2 * hop ? 0.2 : 0.0);
+  ContinuityMeter meter(body::standin_body(), hop, seed_frames);
+  MotionWindow w;
+  w.frames = motion::encode_frames(poses, trans);
+  meter.add(w);
+  const ContinuityResult r = meter.result();
+  EXPECT_EQ(r.joins, 4);  // frames 128, 240, 352, 464
+  EXPECT_EQ(r.worst_join_frame, seed_frames + 2 * hop);
+  EXPECT_EQ(r.joins_above_p99, 1);
+  EXPECT_GT(r.worst_join_speed, 10 * r.p99_inside);
+  EXPECT_NEAR(r.mean_inside, r.p99_inside, 1e-3 * r.p99_inside);  // every other step alike
+}
+
 TEST(Generate, TenMinutesOfSpeechStreamContinuouslyInFlatMemory) {
   // Ten minutes of the corpus' speech end to end, fed in 0.5 s chunks; the motion is measured
   // as it comes (seams against in-window speeds) and not kept.
@@ -333,11 +350,12 @@ TEST(Generate, TenMinutesOfSpeechStreamContinuouslyInFlatMemory) {
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const double rss_end = rss_mb();
   const ContinuityResult r = meter.result();
-  std::printf("10 min of speech: %lld frames, %d windows; worst window join %.3f m/s at frame %lld (%d joins), "
+  std::printf("10 min of speech: %lld frames, %d windows; worst window join %.3f m/s at frame %lld (%d joins, %d above "
+              "the p99), "
               "worst decode seam %.3f m/s at frame %lld (%d chunks); other steps p99 %.3f m/s (max %.3f, mean %.3f); "
               "RSS %.1f MB after 1 min, %.1f MB at the end; %.1f s, %.1fx real time\n",
               static_cast<long long>(s.frames_out()), s.stats().windows, r.worst_join_speed,
-              static_cast<long long>(r.worst_join_frame), r.joins, r.worst_chunk_speed,
+              static_cast<long long>(r.worst_join_frame), r.joins, r.joins_above_p99, r.worst_chunk_speed,
               static_cast<long long>(r.worst_chunk_frame), r.chunks, r.p99_inside, r.max_inside, r.mean_inside,
               rss_after_minute, rss_end, seconds, 600.0 / seconds);
   EXPECT_EQ(s.frames_out(), 18000);

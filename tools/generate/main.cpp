@@ -30,7 +30,7 @@ int main(int argc, char** argv) {
   app.add_option("--speaker", g.speaker, "BEAT2 speaker id 1-30 (-1: unknown)");
   app.add_option("--cfg", g.cfg, "guidance scale (default 1.8)");
   app.add_option("--seam-blend", g.seam_blend_tokens,
-                 "new tokens after each window's seed cross-faded from the seed's last token (0: none)");
+                 "new tokens after each window's seed cross-faded from the seed's last token (0: none; default 2)");
   app.add_option("--nfe", nfe, "network evaluations per window: 1 = one step; N > 1 = N MeanFlow steps");
   app.add_option("--method", method, "onestep, meanflow_steps, shortcut, euler or arkode (default from --nfe)");
   app.add_option("--seed", seed, "noise seed");
@@ -93,6 +93,7 @@ int main(int argc, char** argv) {
                                      {"worst_join_speed_m_s", c.worst_join_speed},
                                      {"worst_join_frame", c.worst_join_frame},
                                      {"mean_join_speed_m_s", c.mean_join_speed},
+                                     {"joins_above_p99", c.joins_above_p99},
                                      {"p99_other_steps_m_s", c.p99_inside},
                                      {"max_other_steps_m_s", c.max_inside},
                                      {"mean_other_steps_m_s", c.mean_inside}};

@@ -47,7 +47,7 @@ void ContinuityMeter::add(const MotionWindow& w) {
       }
       if (join) {
         ++seams_.joins;
-        join_sum_ += peak;
+        join_speeds_.push_back(static_cast<float>(peak));
       }
       if (frame == w.first_frame) ++seams_.chunks;
       if (!join && !chunk) inside_.push_back(static_cast<float>(peak));
@@ -59,12 +59,15 @@ void ContinuityMeter::add(const MotionWindow& w) {
 
 ContinuityResult ContinuityMeter::result() const {
   ContinuityResult r = seams_;
-  if (r.joins > 0) r.mean_join_speed = join_sum_ / r.joins;
+  double join_sum = 0;
+  for (float v : join_speeds_) join_sum += v;
+  if (r.joins > 0) r.mean_join_speed = join_sum / r.joins;
   if (inside_.empty()) return r;
   std::vector<float> s = inside_;
   const size_t k = std::min(s.size() - 1, static_cast<size_t>(0.99 * double(s.size())));
   std::nth_element(s.begin(), s.begin() + static_cast<std::ptrdiff_t>(k), s.end());
   r.p99_inside = s[k];
+  for (float v : join_speeds_) r.joins_above_p99 += v > r.p99_inside;
   double sum = 0, mx = 0;
   for (float v : inside_) {
     sum += v;

@@ -22,6 +22,9 @@ struct ContinuityResult {
   double worst_join_speed = 0;    // m/s, the largest peak joint speed of a step near a join
   int64_t worst_join_frame = -1;  // the frame that step ends on
   double mean_join_speed = 0;     // m/s, over the join steps
+  // Joins whose step is faster than p99_inside. Steps like the others would put 1 % of the joins
+  // there, and the worst of 160 such joins above the p99 4 times in 5 (0.99^160 = 0.2).
+  int joins_above_p99 = 0;
   int chunks = 0;                 // decode seams: chunk boundaries after the first
   double worst_chunk_speed = 0;
   int64_t worst_chunk_frame = -1;
@@ -45,8 +48,7 @@ class ContinuityMeter {
   Eigen::VectorXd betas_;
   Eigen::RowVectorXd last_;  // joints of the last frame seen
   int64_t next_frame_ = 0;
-  std::vector<float> inside_;
-  double join_sum_ = 0;
+  std::vector<float> inside_, join_speeds_;
   ContinuityResult seams_;
 };
 

@@ -49,8 +49,11 @@ struct GenerateOptions {
   // so a jump between the seed and what the denoiser made of it is spread over B + 1 token steps
   // instead of one frame step. Only tokens no decode has read are changed: streaming and
   // chunked decoding stay equal to one decode of the whole stream. 0: none. 2 by default: on
-  // models/demo's 10-minute stream it lowers the mean join step from 1.18 to 0.75 m/s and the
-  // worst from 3.02 to 2.79 (docs/generation.md).
+  // models/demo's 10-minute stream the mean join step falls from 1.18 to 0.75 m/s (the other
+  // steps' mean: 0.92) and 1 of 160 joins is above the other steps' 99th percentile. 5 keeps
+  // every join below it (worst 1.56-2.24 m/s against p99 2.28-2.73 for four emotions) but damps
+  // 20 frames of each 112-frame hop: BC on the held-out clips falls from 0.488 to 0.451 (ground
+  // truth 0.517). docs/generation.md has the measurements.
   int seam_blend_tokens = 2;
 };
 
