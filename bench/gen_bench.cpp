@@ -8,6 +8,7 @@
 // The forward, the decodes and the one-step window run again in bfloat16 (--precision bf16).
 // The last lines printed are a summary with the ratios to the one-step window.
 //   build/bench/bench_gen [--benchmark_filter=Window]
+//   build/bench/bench_gen --profile      (the fp32 and bf16 forward op by op: self time per op)
 // Set OMP_WAIT_POLICY=PASSIVE on a machine shared with other jobs.
 #include <sys/resource.h>
 
