@@ -19,7 +19,7 @@ id=1_alex_0_1_1
   "$bin" data synth --out "$work/corpus" --profile tiny --minutes 10 --clip-seconds 600 --speakers 1 --seed 4 > /dev/null
 
 printf '%-10s %5s %10s %10s %12s %12s %12s\n' emotion blend "worst join" "mean join" "joins > p99" "other p99" "other mean"
-for blend in 2 5; do
+for blend in 0 2 5; do
   for emotion in neutral anger happiness sadness; do
     r="$work/$emotion-$blend.json"
     "$bin" generate --model "$root/models/demo" --audio "$work/corpus/wave16k/$id.wav" --emotion "$emotion" \

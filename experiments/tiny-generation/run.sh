@@ -7,6 +7,7 @@
 #   experiments/tiny-generation/run.sh [WORK_DIR]     (default: out/tiny-generation)
 #
 # Steps already done (a corpus, a finished run) are kept, so the script resumes where it stopped.
+# MODEL=RUN (e.g. models/demo) skips both trainings and scores that generator instead.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
@@ -17,12 +18,15 @@ export OMP_WAIT_POLICY=PASSIVE
 mkdir -p "$work"
 
 [ -f "$work/corpus/synthetic.json" ] || "$bin" data synth --out "$work/corpus" --profile tiny --seed 1
-/usr/bin/time -f "train-rvq: %e s wall, %U s user" \
-  "$bin" train-rvq --data "$work/corpus" --config "$root/tools/train-rvq/configs/small.yaml" --out "$work/rvq" --quiet
-/usr/bin/time -f "train-gen: %e s wall, %U s user" \
-  "$bin" train-gen --data "$work/corpus" --rvq "$work/rvq" --config "$root/tools/train-gen/configs/small.yaml" \
-  --out "$work/gen" --quiet --export "$work/gen-export"
-# "$work/gen-export" (weights only) is what models/demo ships.
+model="${MODEL:-$work/gen}"
+if [ -z "${MODEL:-}" ]; then
+  /usr/bin/time -f "train-rvq: %e s wall, %U s user" \
+    "$bin" train-rvq --data "$work/corpus" --config "$root/tools/train-rvq/configs/small.yaml" --out "$work/rvq" --quiet
+  /usr/bin/time -f "train-gen: %e s wall, %U s user" \
+    "$bin" train-gen --data "$work/corpus" --rvq "$work/rvq" --config "$root/tools/train-gen/configs/small.yaml" \
+    --out "$work/gen" --quiet --export "$work/gen-export"
+  # "$work/gen-export" (weights only) is what models/demo ships.
+fi
 
 # id,type lines of the split; the emotion and speaker come from the BEAT2 name (S_name_0_a_a).
 mapfile -t ids < <(awk -F, -v s="$split" '$2 == s { print $1 }' "$work/corpus/train_test_split.csv")
@@ -45,7 +49,7 @@ generate_all() {  # folder name, emotion ("own" = each clip's own)
     IFS=_ read -r speaker _ _ sentence _ <<< "$id"
     local emotion="$want"
     [ "$want" = own ] && emotion="$(emotion_of "$sentence")"
-    "$bin" generate --model "$work/gen" --audio "$work/corpus/wave16k/$id.wav" --emotion "$emotion" \
+    "$bin" generate --model "$model" --audio "$work/corpus/wave16k/$id.wav" --emotion "$emotion" \
       --speaker "$speaker" --betas-from "$work/corpus/smplxflame_30/$id.npz" --out "$dir/$id.npz" \
       --report "$dir/$id.json" > /dev/null
   done

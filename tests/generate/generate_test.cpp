@@ -241,11 +241,11 @@ TEST(Generate, SeamBlendRampsTheFirstNewTokensFromTheSeed) {
   const Eigen::RowVectorXf last = Eigen::RowVectorXf::Constant(2, 3.0f);
   blend_seam_tokens(z, 2, last, 2);
   EXPECT_FLOAT_EQ(z(1, 0), 9.0f);                                   // before the seam: kept
-  EXPECT_FLOAT_EQ(z(2, 0), 3.0f + (9.0f - 3.0f) / 3.0f);           // 1/3 new
-  EXPECT_FLOAT_EQ(z(3, 1), 3.0f + 2.0f * (9.0f - 3.0f) / 3.0f);    // 2/3 new
+  EXPECT_FLOAT_EQ(z(2, 0), 3.0f + (9.0f - 3.0f) / 9.0f);           // 1/9 new
+  EXPECT_FLOAT_EQ(z(3, 1), 3.0f + 4.0f * (9.0f - 3.0f) / 9.0f);    // 4/9 new
   EXPECT_FLOAT_EQ(z(4, 0), 9.0f);                                   // after the ramp: kept
   blend_seam_tokens(z, 5, last, 4);                                 // clipped at the last row
-  EXPECT_FLOAT_EQ(z(5, 0), 3.0f + (9.0f - 3.0f) / 5.0f);
+  EXPECT_FLOAT_EQ(z(5, 0), 3.0f + (9.0f - 3.0f) / 25.0f);
 
   // In the stream it changes the motion from the first join on.
   const Generator g = Generator::load(fixture().gen);

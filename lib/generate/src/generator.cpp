@@ -359,7 +359,8 @@ void blend_seam_tokens(Eigen::Ref<motion::RowMatrixXf> tokens, int first, const 
   if (first < 0 || last.size() != tokens.cols()) throw std::invalid_argument("blend_seam_tokens: bad sizes");
   const int n = std::min<int>(B, static_cast<int>(tokens.rows()) - first);
   for (int k = 0; k < n; ++k) {
-    const float keep = float(k + 1) / float(B + 1);
+    const float ramp = float(k + 1) / float(B + 1);
+    const float keep = ramp * ramp;
     tokens.row(first + k) = keep * tokens.row(first + k) + (1.0f - keep) * last;
   }
 }

@@ -45,15 +45,14 @@ struct GenerateOptions {
   // delays frames by that many tokens). Less trades exactness for latency.
   int decode_context_tokens = -1;
   // A window's first new tokens cross-faded from the last seed token: new token k (0-based) of
-  // the first B keeps (k + 1) / (B + 1) of itself and takes the rest from the seed's last token,
-  // so a jump between the seed and what the denoiser made of it is spread over B + 1 token steps
-  // instead of one frame step. Only tokens no decode has read are changed: streaming and
-  // chunked decoding stay equal to one decode of the whole stream. 0: none. 2 by default: on
-  // models/demo's 10-minute stream the mean join step falls from 1.18 to 0.75 m/s (the other
-  // steps' mean: 0.92) and 1 of 160 joins is above the other steps' 99th percentile. 5 keeps
-  // every join below it (worst 1.56-2.24 m/s against p99 2.28-2.73 for four emotions) but damps
-  // 20 frames of each 112-frame hop: BC on the held-out clips falls from 0.488 to 0.451 (ground
-  // truth 0.517). docs/generation.md has the measurements.
+  // the first B keeps ((k + 1) / (B + 1))^2 of itself and takes the rest from the seed's last
+  // token, so a jump between the seed and what the denoiser made of it is spread over B + 1
+  // token steps instead of one frame step. Only tokens no decode has read are changed: streaming
+  // and chunked decoding stay equal to one decode of the whole stream. 0: none. 2 by default
+  // (keeping 1/9 and 4/9): on models/demo's 10-minute stream every join is below the other
+  // steps' 99th percentile for neutral, anger, happiness and sadness, with the mean speed of the
+  // other steps unchanged; the linear ramp (1/3, 2/3) left one join of 160 above it and needed
+  // 5 tokens, which cost 0.037 of BC (docs/generation.md).
   int seam_blend_tokens = 2;
 };
 
@@ -125,7 +124,7 @@ ClipResult generate_clip(const Generator& generator, const std::vector<float>& s
                          const GenerateOptions& options);
 
 // The seam cross-fade on one part's latents: rows [first, first + B) of `tokens` (B clipped to
-// the rows there are) move toward `last`, row first + k keeping (k + 1) / (B + 1) of itself.
+// the rows there are) move toward `last`, row first + k keeping ((k + 1) / (B + 1))^2 of itself.
 void blend_seam_tokens(Eigen::Ref<motion::RowMatrixXf> tokens, int first, const Eigen::RowVectorXf& last, int B);
 
 }  // namespace sh::generate
