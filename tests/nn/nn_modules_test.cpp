@@ -1,8 +1,10 @@
 // The RVQ-VAE modules (shapes, paper size, EMA codebooks, dead-code reset, quantizer dropout,
 // latents vs codes) and the checkpoint file (round trip, truncated, mismatched, PyTorch interop).
+#include <atomic>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <thread>
 
 #include <gtest/gtest.h>
 
@@ -194,6 +196,35 @@ TEST(Checkpoint, RoundTripIsBitExact) {
   const RvqTokenizer tok = RvqTokenizer::load(path);
   EXPECT_EQ(tok.step(), 7);
   EXPECT_EQ(tok.parts().size(), 3u);
+}
+
+// The dataset loaders encode clips with one tokenizer from several threads (gen_data.cpp): the
+// same codes as from one thread. The threads start together on a fresh tokenizer each round, as
+// the loaders do: the quantizers fill their codebook cache on the first call (it once raced).
+TEST(Tokenizer, EncodesFromSeveralThreadsAsFromOne) {
+  const RvqConfig cfg = parse_rvq_config(rvq_profile("tiny"), "tiny");
+  const fs::path path = sh::testing::temp_dir("tok_threads") / "c.pt";
+  save_checkpoint(path, tiny_checkpoint(cfg));
+  torch::manual_seed(7);
+  const torch::Tensor x = torch::randn({32, 333}, torch::kDouble);
+  const motion::RowMatrixXd frames = Eigen::Map<const motion::RowMatrixXd>(x.data_ptr<double>(), 32, 333);
+  const Encoded want = RvqTokenizer::load(path).encode(frames);
+  std::atomic<int> mismatches{0};
+  for (int round = 0; round < 20; ++round) {
+    const RvqTokenizer tok = RvqTokenizer::load(path);
+    std::atomic<bool> go{false};
+    std::vector<std::thread> pool;
+    for (int t = 0; t < 4; ++t) {
+      pool.emplace_back([&] {
+        while (!go.load()) std::this_thread::yield();
+        const Encoded got = tok.encode(frames);
+        for (size_t p = 0; p < want.parts.size(); ++p) mismatches += got.parts[p].codes != want.parts[p].codes;
+      });
+    }
+    go = true;
+    for (auto& t : pool) t.join();
+  }
+  EXPECT_EQ(mismatches.load(), 0);
 }
 
 TEST(Checkpoint, TruncatedForeignAndMismatchedFilesAreClearErrors) {

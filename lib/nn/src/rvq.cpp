@@ -120,6 +120,7 @@ torch::Tensor QuantizerImpl::inference_codebook() {
     key.push_back(t->is_inference() ? -1 : static_cast<int64_t>(t->_version()));
     key.push_back(static_cast<int64_t>(t->scalar_type()));
   }
+  const std::lock_guard<std::mutex> lock(cache_mutex_);
   if (!cached_.defined() || key != cached_key_) {
     cached_ = projected_codebook();
     cached_key_ = std::move(key);

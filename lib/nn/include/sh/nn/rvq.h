@@ -16,6 +16,7 @@
 // number of active stages); a reset code restarts its EMA at the new vector (count 1).
 #pragma once
 
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -79,8 +80,10 @@ struct QuantizerImpl : torch::nn::Module {
   // Decoding (eval mode, no gradient) asks for the projected codebook twice per stage and
   // call, a K x D x D product (1024 x 128 x 128 at the paper size: 1.2 GFLOP of a window's
   // three decodes); it is kept while the codebook and the projection are the same tensors at
-  // the same version.
+  // the same version. The dataset loaders encode clips from several threads with one
+  // tokenizer, so the cache is behind a mutex (unguarded, two threads could fill it at once).
   torch::Tensor inference_codebook();
+  std::mutex cache_mutex_;
   torch::Tensor cached_;
   std::vector<int64_t> cached_key_;
 };
