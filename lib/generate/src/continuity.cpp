@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <numeric>
 #include <stdexcept>
 
 #include "sh/body/forward.h"
@@ -45,10 +46,7 @@ void ContinuityMeter::add(const MotionWindow& w) {
         seams_.worst_chunk_speed = peak;
         seams_.worst_chunk_frame = frame;
       }
-      if (join) {
-        ++seams_.joins;
-        join_speeds_.push_back(static_cast<float>(peak));
-      }
+      if (join) join_speeds_.push_back(static_cast<float>(peak));
       if (frame == w.first_frame) ++seams_.chunks;
       if (!join && !chunk) inside_.push_back(static_cast<float>(peak));
     }
@@ -59,9 +57,8 @@ void ContinuityMeter::add(const MotionWindow& w) {
 
 ContinuityResult ContinuityMeter::result() const {
   ContinuityResult r = seams_;
-  double join_sum = 0;
-  for (float v : join_speeds_) join_sum += v;
-  if (r.joins > 0) r.mean_join_speed = join_sum / r.joins;
+  r.joins = static_cast<int>(join_speeds_.size());
+  if (r.joins > 0) r.mean_join_speed = std::accumulate(join_speeds_.begin(), join_speeds_.end(), 0.0) / r.joins;
   if (inside_.empty()) return r;
   std::vector<float> s = inside_;
   const size_t k = std::min(s.size() - 1, static_cast<size_t>(0.99 * double(s.size())));

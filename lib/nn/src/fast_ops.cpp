@@ -1,6 +1,5 @@
 #include "fast_ops.h"
 
-
 namespace sh::nn {
 
 torch::Tensor linear(torch::nn::Linear m, const torch::Tensor& x) {
