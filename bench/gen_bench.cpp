@@ -5,10 +5,14 @@
 // without classifier-free guidance (with guidance they run the condition and the null
 // condition as one batch of 2; the iMF net takes the scale as input and needs one forward).
 // Untrained weights: the time per forward does not depend on them (ARKODE's step count does).
-// The forward, the decodes and the one-step window run again in bfloat16 (--precision bf16).
+// The forward, the decodes and the one-step window run again in each reduced precision this
+// CPU supports (--precision bf16, int8; sh/nn/precision.h).
 // The last lines printed are a summary with the ratios to the one-step window.
 //   build/bench/bench_gen [--benchmark_filter=Window]
-//   build/bench/bench_gen --profile      (the fp32 and bf16 forward op by op: self time per op)
+//   build/bench/bench_gen --profile      (the forward op by op in each precision: self time per op)
+// To stand in for an AVX2-only CPU on an AVX-512 one: ONEDNN_MAX_CPU_ISA=AVX2
+// OPENBLAS_CORETYPE=Haswell build/bench/bench_gen (oneDNN and OpenBLAS then use AVX2 kernels
+// only, and the toolkit treats AVX-512 as absent; ATen's own kernels are AVX2 in this build).
 // Set OMP_WAIT_POLICY=PASSIVE on a machine shared with other jobs.
 #include <sys/resource.h>
 
@@ -18,14 +22,18 @@
 #include <cstdlib>
 #include <unistd.h>
 #include <map>
+#include <memory>
 #include <string>
 
 #include <benchmark/benchmark.h>
 #include <torch/csrc/autograd/profiler_legacy.h>
 
+#include "sh/core/cpu.h"
 #include "sh/core/runtime.h"
 #include "sh/nn/denoiser.h"
 #include "sh/nn/flow.h"
+#include "sh/nn/layers.h"
+#include "sh/nn/precision.h"
 #include "sh/nn/rvq.h"
 #include "sh/nn/rvq_config.h"
 #include "sh/nn/tokenizer.h"
@@ -145,63 +153,71 @@ void forward_without(benchmark::State& state, const char* key, const std::string
     return 1;
   });
 }
-// The same forward, decodes and one-step window in bfloat16 (weights and activations, as
-// Generator::load(..., "bf16") runs them; oneDNN's AVX-512 BF16 kernels where the CPU has them).
-struct Bf16 {
-  Bf16() {
+// The same forward, decodes and one-step window in a reduced precision, as
+// Generator::load(..., precision) runs them: bf16 (weights and activations in bfloat16,
+// oneDNN's AVX-512 kernels) or int8 (products in int8 on oneDNN's kernels, sh/nn/layers.h).
+// Registered only where this CPU runs the precision (sh/nn/precision.h); the summary says why not.
+struct Reduced {
+  explicit Reduced(const std::string& precision) {
     auto& f = fixture();
+    dtype = precision == "bf16" ? torch::kBFloat16 : torch::kFloat;
     torch::manual_seed(0);
     net = Denoiser(f.configs.at("imf"));
     net->eval();
-    net->to(torch::kBFloat16);
+    net->to(dtype);
     const RvqConfig rc = parse_rvq_config(rvq_profile("paper"), "paper");
     for (auto part : sh::motion::kParts) {
       decoders.push_back(make_part_model(part, rc.model));
       decoders.back()->eval();
-      decoders.back()->to(torch::kBFloat16);
+      decoders.back()->to(dtype);
+      if (precision == "int8") quantize_int8(*decoders.back()->decoder);
     }
+    if (precision == "int8") quantize_int8(*net);
     cond = f.cond;
-    cond.audio = cond.audio.to(torch::kBFloat16);
-    noise = f.noise.to(torch::kBFloat16);
-    seed = f.seed.to(torch::kBFloat16);
+    cond.audio = cond.audio.to(dtype);
+    noise = f.noise.to(dtype);
+    seed = f.seed.to(dtype);
   }
   torch::Tensor decode(const torch::Tensor& z0) { return decode_parts(decoders, z0).back(); }
+  torch::ScalarType dtype;
   Denoiser net{nullptr};
   std::vector<RvqVae> decoders;
   torch::Tensor noise, seed;
   Condition cond;
 };
-Bf16& bf16() {
-  static Bf16 b;
-  return b;
+Reduced& reduced(const std::string& precision) {
+  static std::map<std::string, std::unique_ptr<Reduced>> all;
+  auto& r = all[precision];
+  if (!r) r = std::make_unique<Reduced>(precision);
+  return *r;
 }
 
-void BM_DenoiserForwardBf16(benchmark::State& state) {
-  auto& b = bf16();
+void forward_reduced(benchmark::State& state, const std::string& precision) {
+  auto& b = reduced(precision);
   c10::InferenceMode im;
-  const auto bf = torch::kBFloat16;
-  const auto t = torch::ones({1}, bf), r = torch::zeros({1}, bf), g = torch::tensor({{1.8, 0.0, 1.0}}).to(bf);
-  timed(state, "denoiser forward bf16", [&] {
+  const auto t = torch::ones({1}, b.dtype), r = torch::zeros({1}, b.dtype),
+             g = torch::tensor({{1.8, 0.0, 1.0}}).to(b.dtype);
+  timed(state, "denoiser forward " + precision, [&] {
     auto u = b.net->forward(b.noise, t, r, g, b.seed, b.cond).u;
     benchmark::DoNotOptimize(u.data_ptr());
     return 1;
   });
 }
-void BM_RvqDecodesBf16(benchmark::State& state) {
-  auto& b = bf16();
+void decodes_reduced(benchmark::State& state, const std::string& precision) {
+  auto& b = reduced(precision);
   c10::InferenceMode im;
-  timed(state, "3 RVQ decodes bf16", [&] {
+  timed(state, "3 RVQ decodes " + precision, [&] {
     auto y = b.decode(b.noise);
     benchmark::DoNotOptimize(y.data_ptr());
     return 0;
   });
 }
-void BM_WindowOneStepBf16(benchmark::State& state) {
-  auto& b = bf16();
+void window_reduced(benchmark::State& state, const std::string& precision) {
+  auto& b = reduced(precision);
   SampleOptions o;
   o.method = "onestep";
   o.cfg = 1.8;
-  timed(state, "one-step window bf16", [&] {
+  timed(state, "one-step window " + precision, [&] {
     SampleStats s;
     auto z0 = sample(b.net, fixture().configs.at("imf"), b.noise, b.seed, b.cond, o, &s);
     c10::InferenceMode im;
@@ -280,20 +296,19 @@ void BM_GemmCross(benchmark::State& s) { gemm(s, 32, 768, 3072, false); }
 void BM_GemmStOneDnn(benchmark::State& s) { gemm(s, 96, 256, 1024, true); }
 void BM_GemmCrossOneDnn(benchmark::State& s) { gemm(s, 32, 768, 3072, true); }
 
-// `bench_gen --profile`: where one forward's time goes, op by op. Runs the fp32 and the bf16
-// forward `reps` times under libtorch's (legacy) profiler and prints, per op name, the self time
-// (the op's span minus the ops it called) per forward, largest first. Thread-pool work done for
-// an op is inside its span on the calling thread.
-void profile_forward(const char* label, Denoiser& net, const torch::Tensor& noise, const torch::Tensor& seed,
-                     const Condition& cond, torch::ScalarType dtype, int reps) {
+// `bench_gen --profile`: where one forward's (and one window's three decodes') time goes, op by
+// op. Runs `fn` `reps` times under libtorch's (legacy) profiler and prints, per op name, the
+// self time (the op's span minus the ops it called) per call, largest first. Thread-pool work
+// done for an op is inside its span on the calling thread; the profiler's own cost per op
+// (a few microseconds) lands in the self times of the many small ops.
+template <typename Fn>
+void profile(const std::string& label, Fn&& fn, int reps) {
   namespace prof = torch::autograd::profiler;
   c10::InferenceMode im;
-  const auto t = torch::ones({1}, dtype), r = torch::zeros({1}, dtype),
-             g = torch::tensor({{1.8, 0.0, 1.0}}).to(dtype);
-  for (int i = 0; i < 3; ++i) net->forward(noise, t, r, g, seed, cond);
+  for (int i = 0; i < 3; ++i) fn();
   prof::enableProfilerLegacy(torch::profiler::impl::ProfilerConfig(torch::profiler::impl::ProfilerState::CPU));
   const auto t0 = std::chrono::steady_clock::now();
-  for (int i = 0; i < reps; ++i) net->forward(noise, t, r, g, seed, cond);
+  for (int i = 0; i < reps; ++i) fn();
   const double wall = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count() / reps;
   const auto lists = prof::disableProfilerLegacy();
   std::map<std::string, std::pair<double, int>> self;  // name -> (us, calls)
@@ -316,7 +331,7 @@ void profile_forward(const char* label, Denoiser& net, const torch::Tensor& nois
   std::vector<std::pair<double, std::string>> order;
   for (const auto& [name, s] : self) order.push_back({s.first, name});
   std::sort(order.rbegin(), order.rend());
-  std::printf("\n%s: %.2f ms wall per forward under the profiler, %.2f ms inside ops (calling thread)\n", label, wall,
+  std::printf("\n%s: %.2f ms wall per call under the profiler, %.2f ms inside ops (calling thread)\n", label.c_str(), wall,
               top_level / reps / 1e3);
   std::printf("  %-40s %10s %8s\n", "op", "self ms", "calls");
   for (size_t i = 0; i < order.size() && i < 25; ++i)
@@ -329,9 +344,6 @@ BENCHMARK(BM_GemmStOneDnn)->Unit(benchmark::kMicrosecond)->UseRealTime()->MinTim
 BENCHMARK(BM_GemmCrossOneDnn)->Unit(benchmark::kMicrosecond)->UseRealTime()->MinTime(0.5);
 
 BENCHMARK(BM_DenoiserForward)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
-BENCHMARK(BM_DenoiserForwardBf16)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
-BENCHMARK(BM_RvqDecodesBf16)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
-BENCHMARK(BM_WindowOneStepBf16)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK(BM_DenoiserForwardNoCross)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK(BM_DenoiserForwardNoSt)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK(BM_RvqDecodes)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
@@ -380,28 +392,50 @@ BENCHMARK(BM_TrainStepCpuFlow)->Unit(benchmark::kMillisecond)->UseRealTime()->It
 // OpenBLAS 0.3.21 does not know this CPU family (Zen 5): unset, OPENBLAS_CORETYPE makes it pick
 // a kernel set by itself. These machines set OPENBLAS_CORETYPE=Haswell (AVX2 kernels; tests and
 // CI keep it, ../shared/reference/stack-feasibility.md), and the benchmark respects whatever is
-// set. Only when it is unset does the benchmark re-execute itself with SkylakeX (AVX-512
-// kernels) if the CPU has the subsets those kernels use; the first line printed says which.
-bool cpu_has_avx512_skylake_subset() {
-  __builtin_cpu_init();
-  return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512bw") &&
-         __builtin_cpu_supports("avx512dq") && __builtin_cpu_supports("avx512vl") &&
-         __builtin_cpu_supports("avx512cd");
-}
-
+// set. Only when it is unset does the benchmark re-execute itself with the kernels of the CPU's
+// features as sh/core/cpu.h reads them (capped by ONEDNN_MAX_CPU_ISA): SkylakeX with the AVX-512
+// subsets those kernels use, Haswell with AVX2. The first lines printed say which, and the CPU.
 int main(int argc, char** argv) {
-  if (!std::getenv("OPENBLAS_CORETYPE") && cpu_has_avx512_skylake_subset()) {
-    setenv("OPENBLAS_CORETYPE", "SkylakeX", 1);
+  const sh::CpuFeatures& cpu = sh::cpu_features();
+  if (!std::getenv("OPENBLAS_CORETYPE") && cpu.avx2) {
+    setenv("OPENBLAS_CORETYPE", cpu.avx512f && cpu.avx512bw && cpu.avx512dq && cpu.avx512vl ? "SkylakeX" : "Haswell", 1);
     execv("/proc/self/exe", argv);  // returns only on failure: then run as is
   }
+  std::string names;
+  for (const auto& n : sh::feature_names(cpu)) names += " " + n;
+  std::printf("CPU %s, features%s%s\n", sh::machine_summary().value("cpu", std::string("?")).c_str(), names.c_str(),
+              cpu.isa_cap.empty() ? "" : (" (ONEDNN_MAX_CPU_ISA=" + cpu.isa_cap + ")").c_str());
   std::printf("OPENBLAS_CORETYPE=%s\n", std::getenv("OPENBLAS_CORETYPE") ? std::getenv("OPENBLAS_CORETYPE") : "(unset)");
+  std::vector<std::string> reduced_precisions;
+  for (const auto& p : precision_support(cpu)) {
+    std::printf("precision %-5s %s: %s\n", p.name.c_str(), p.usable ? "runs" : "NOT run", p.detail.c_str());
+    if (p.usable && p.name != "fp32") reduced_precisions.push_back(p.name);
+  }
   for (int i = 1; i < argc; ++i) {
     if (std::string(argv[i]) != "--profile") continue;
     auto& f = fixture();
-    profile_forward("denoiser forward fp32", f.nets.at("imf"), f.noise, f.seed, f.cond, torch::kFloat, 50);
-    auto& b = bf16();
-    profile_forward("denoiser forward bf16", b.net, b.noise, b.seed, b.cond, torch::kBFloat16, 50);
+    const auto forward = [](Denoiser& net, const torch::Tensor& noise, const torch::Tensor& seed, const Condition& cond) {
+      const auto dtype = noise.scalar_type();
+      const auto t = torch::ones({1}, dtype), r = torch::zeros({1}, dtype),
+                 g = torch::tensor({{1.8, 0.0, 1.0}}).to(dtype);
+      net->forward(noise, t, r, g, seed, cond);
+    };
+    profile("denoiser forward fp32", [&] { forward(f.nets.at("imf"), f.noise, f.seed, f.cond); }, 50);
+    profile("3 RVQ decodes fp32", [&] { f.decode(f.noise); }, 50);
+    for (const auto& p : reduced_precisions) {
+      auto& b = reduced(p);
+      profile("denoiser forward " + p, [&] { forward(b.net, b.noise, b.seed, b.cond); }, 50);
+      profile("3 RVQ decodes " + p, [&] { b.decode(b.noise); }, 50);
+    }
     return 0;
+  }
+  for (const auto& p : reduced_precisions) {
+    benchmark::RegisterBenchmark(("BM_DenoiserForward_" + p).c_str(), forward_reduced, p)
+        ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+    benchmark::RegisterBenchmark(("BM_RvqDecodes_" + p).c_str(), decodes_reduced, p)
+        ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+    benchmark::RegisterBenchmark(("BM_WindowOneStep_" + p).c_str(), window_reduced, p)
+        ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
   }
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
@@ -411,9 +445,9 @@ int main(int argc, char** argv) {
   const auto base = f.find("one-step window (iMF)");
   double load[3] = {0, 0, 0};
   getloadavg(load, 3);
-  std::printf("\nSummary (paper size, %d torch threads, mean per call; load average %.2f %.2f %.2f on %s):\n",
+  std::printf("\nSummary (paper size, %d torch threads, mean per call; load average %.2f %.2f %.2f on %s;%s):\n",
               torch::get_num_threads(), load[0], load[1], load[2],
-              sh::machine_summary().value("cpu", std::string("?")).c_str());
+              sh::machine_summary().value("cpu", std::string("?")).c_str(), names.c_str());
   std::printf("  %-28s %11s %15s %4s\n", "", "wall", "CPU all thr.", "NFE");
   for (const auto& [name, fig] : f) {
     if (name.rfind("oneDNN", 0) == 0 || name.rfind("torch::linear", 0) == 0) {
@@ -425,13 +459,23 @@ int main(int argc, char** argv) {
       std::printf("  = %.2f x one-step window (CPU %.2f x)", fig.ms / base->second.ms, fig.cpu_ms / base->second.cpu_ms);
     std::printf("\n");
   }
-  const auto fw = f.find("denoiser forward");
-  if (fw != f.end()) std::printf("  goals: denoiser forward <= 20 ms (%s)", fw->second.ms <= 20 ? "met" : "NOT met");
-  if (base != f.end()) std::printf(", one-step window <= 50 ms (%s)", base->second.ms <= 50 ? "met" : "NOT met");
-  std::printf("\n");
-  const auto fw16 = f.find("denoiser forward bf16"), w16 = f.find("one-step window bf16");
-  if (fw16 != f.end()) std::printf("  bf16: denoiser forward <= 20 ms (%s)", fw16->second.ms <= 20 ? "met" : "NOT met");
-  if (w16 != f.end()) std::printf(", one-step window <= 50 ms (%s)", w16->second.ms <= 50 ? "met" : "NOT met");
-  if (fw16 != f.end() || w16 != f.end()) std::printf("\n");
+  // The goals: on an AVX-512 CPU (issue 6) the forward in 20 ms and the window in 50 ms; on an
+  // AVX2-only CPU (issue 15) the window in 60 ms. Each precision's figures against them.
+  const bool avx512 = cpu.avx512f && cpu.avx512bw && cpu.avx512dq && cpu.avx512vl;
+  std::printf("  goals on this %s CPU: %s\n", avx512 ? "AVX-512" : "AVX2-only",
+              avx512 ? "denoiser forward <= 20 ms, one-step window <= 50 ms" : "one-step window <= 60 ms");
+  std::vector<std::string> all = {"fp32"};
+  all.insert(all.end(), reduced_precisions.begin(), reduced_precisions.end());
+  for (const auto& p : all) {
+    const auto fw = f.find(p == "fp32" ? "denoiser forward" : "denoiser forward " + p);
+    const auto w = f.find(p == "fp32" ? "one-step window (iMF)" : "one-step window " + p);
+    if (fw == f.end() && w == f.end()) continue;
+    std::printf("  %-5s", p.c_str());
+    if (fw != f.end())
+      std::printf(" forward %.2f ms%s", fw->second.ms, avx512 ? (fw->second.ms <= 20 ? " (met)" : " (NOT met)") : "");
+    if (w != f.end())
+      std::printf(", window %.2f ms (%s)", w->second.ms, w->second.ms <= (avx512 ? 50 : 60) ? "met" : "NOT met");
+    std::printf("\n");
+  }
   return 0;
 }

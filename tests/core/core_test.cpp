@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "sh/core/cpu.h"
 #include "sh/core/error.h"
 #include "sh/core/files.h"
 #include "sh/core/report.h"
@@ -103,4 +104,26 @@ TEST(CoreRuntime, SystemBlasIsOpenBlas) {
   EXPECT_EQ(blas.kind, "openblas") << "libblas.so.3 resolves to '" << blas.path
                                    << "'; run ./run.sh setup";
   EXPECT_FALSE(blas.path.empty());
+}
+
+TEST(CoreCpu, FlagsAreReadAndCappedAtTheOneDnnLevel) {
+  const std::string zen5 =
+      "fpu sse4_2 avx avx2 fma avx512f avx512dq avx512cd avx512bw avx512vl avx512_vnni avx512_bf16 avx_vnni";
+  const sh::CpuFeatures all = sh::parse_cpu_flags(zen5);
+  EXPECT_EQ(sh::feature_names(all), (std::vector<std::string>{"AVX2", "FMA", "AVX512F", "AVX512BW", "AVX512VL",
+                                                                "AVX512DQ", "AVX512_VNNI", "AVX512_BF16", "AVX_VNNI"}));
+  const sh::CpuFeatures avx2 = sh::parse_cpu_flags(zen5, "avx2");
+  EXPECT_EQ(avx2.isa_cap, "AVX2");
+  EXPECT_EQ(sh::feature_names(avx2), (std::vector<std::string>{"AVX2", "FMA"}));
+  const sh::CpuFeatures core = sh::parse_cpu_flags(zen5, "AVX512_CORE");
+  EXPECT_TRUE(core.avx512bw && core.avx_vnni);
+  EXPECT_FALSE(core.avx512_vnni || core.avx512_bf16);
+  EXPECT_EQ(sh::feature_names(sh::parse_cpu_flags(zen5, "ALL")).size(), 9u);
+  EXPECT_TRUE(sh::parse_cpu_flags("fpu sse4_2").isa_cap.empty());
+  EXPECT_TRUE(sh::feature_names(sh::parse_cpu_flags("fpu sse4_2")).empty());
+  EXPECT_THROW(sh::parse_cpu_flags(zen5, "AVX3"), std::invalid_argument);
+  // This machine's block in every report names them.
+  const nlohmann::json m = sh::machine_summary();
+  ASSERT_TRUE(m.contains("cpu_features"));
+  EXPECT_EQ(m["cpu_features"].get<std::vector<std::string>>(), sh::feature_names(sh::cpu_features()));
 }

@@ -19,6 +19,7 @@
 #include "sh/generate/generator.h"
 #include "sh/io/wav.h"
 #include "sh/motion/frame333.h"
+#include "sh/nn/precision.h"
 #include "sh/nn/rvq_config.h"
 #include "sh/nn/train.h"
 #include "sh/nn/train_gen.h"
@@ -262,24 +263,14 @@ TEST(Generate, SeamBlendRampsTheFirstNewTokensFromTheSeed) {
   EXPECT_GT((plain.middleRows(join, 8) - blended.middleRows(join, 8)).cwiseAbs().maxCoeff(), 1e-5);
 }
 
-// bfloat16 (Generator::load(..., "bf16")) gives the fp32 motion up to rounding: joint positions
-// through FK within a few centimetres, and the same length and windows.
-TEST(Generate, Bfloat16GivesTheFp32MotionUpToRounding) {
-  const std::vector<float> samples = speech("2_bea_0_81_81");
-  GenerateOptions o;
-  o.emotion = "happiness";
-  const ClipResult a = generate_clip(Generator::load(fixture().gen), samples, o);
-  const Generator half = Generator::load(fixture().gen, "cpu", "bf16");
-  EXPECT_EQ(half.describe()["precision"], "bf16");
-  const ClipResult b = generate_clip(half, samples, o);
-  ASSERT_EQ(a.frames.rows(), b.frames.rows());
-  EXPECT_EQ(a.stats.windows, b.stats.windows);
+// Mean and worst joint-position difference (m) through FK between two motions of one length.
+std::pair<double, double> joint_difference(const motion::RowMatrixXd& a, const motion::RowMatrixXd& b) {
   const auto joints = [](const motion::RowMatrixXd& frames) {
     const motion::DecodedFrames d = motion::decode_frames(frames);
     return body::joint_positions(body::standin_body(), Eigen::VectorXd::Zero(10), d.poses,
                                  motion::RowMatrixXd::Zero(d.poses.rows(), 3));
   };
-  const motion::RowMatrixXd ja = joints(a.frames), jb = joints(b.frames);
+  const motion::RowMatrixXd ja = joints(a), jb = joints(b);
   double sum = 0, worst = 0;
   for (Eigen::Index t = 0; t < ja.rows(); ++t) {
     for (Eigen::Index j = 0; j < ja.cols() / 3; ++j) {
@@ -288,12 +279,48 @@ TEST(Generate, Bfloat16GivesTheFp32MotionUpToRounding) {
       worst = std::max(worst, e);
     }
   }
-  const double mean_mm = 1e3 * sum / double(ja.rows() * (ja.cols() / 3));
-  std::printf("bf16 against fp32: mean joint difference %.2f mm, worst %.1f mm over %lld frames\n", mean_mm,
-              1e3 * worst, static_cast<long long>(ja.rows()));
-  EXPECT_LT(mean_mm, 20.0);
-  EXPECT_GT(mean_mm, 0.0) << "bf16 should round somewhere";
-  EXPECT_SH_ERROR(Generator::load(fixture().gen, "cpu", "fp16"), "--precision", "bf16");
+  return {sum / double(ja.rows() * (ja.cols() / 3)), worst};
+}
+
+// A reduced precision gives the fp32 motion up to rounding where this CPU runs it (joint
+// positions through FK within a few centimetres, the same length and windows), and where it
+// does not, the clear refusal that names the missing features and a precision that works.
+void expect_fp32_motion_or_refusal(const std::string& precision, double max_mean_mm) {
+  const nn::PrecisionSupport support = [&] {
+    for (const auto& p : nn::precision_support())
+      if (p.name == precision) return p;
+    throw std::logic_error("no precision " + precision);
+  }();
+  if (!support.usable) {
+    std::printf("%s cannot run on this CPU (%s): the refusal is what is tested\n", precision.c_str(),
+                support.detail.c_str());
+    EXPECT_SH_ERROR(Generator::load(fixture().gen, "cpu", precision), "--precision", "Use --precision fp32");
+    return;
+  }
+  const std::vector<float> samples = speech("2_bea_0_81_81");
+  GenerateOptions o;
+  o.emotion = "happiness";
+  const ClipResult a = generate_clip(Generator::load(fixture().gen), samples, o);
+  const Generator reduced = Generator::load(fixture().gen, "cpu", precision);
+  EXPECT_EQ(reduced.describe()["precision"], precision);
+  const ClipResult b = generate_clip(reduced, samples, o);
+  ASSERT_EQ(a.frames.rows(), b.frames.rows());
+  EXPECT_EQ(a.stats.windows, b.stats.windows);
+  const auto [mean, worst] = joint_difference(a.frames, b.frames);
+  std::printf("%s against fp32 (%s): mean joint difference %.2f mm, worst %.1f mm over %lld frames\n",
+              precision.c_str(), support.detail.c_str(), 1e3 * mean, 1e3 * worst,
+              static_cast<long long>(a.frames.rows()));
+  EXPECT_LT(1e3 * mean, max_mean_mm);
+  EXPECT_GT(mean, 0.0) << precision << " should round somewhere";
+}
+
+TEST(Generate, Bfloat16GivesTheFp32MotionUpToRoundingOrIsRefusedClearly) {
+  expect_fp32_motion_or_refusal("bf16", 20.0);
+  EXPECT_SH_ERROR(Generator::load(fixture().gen, "cpu", "fp16"), "--precision", "fp32, bf16, int8");
+}
+
+TEST(Generate, Int8GivesTheFp32MotionUpToQuantisationOrIsRefusedClearly) {
+  expect_fp32_motion_or_refusal("int8", 20.0);
 }
 
 double rss_mb() {
@@ -407,6 +434,38 @@ TEST(GenerateTool, WritesABeat2NpzAndAReport) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("unknown emotion 'bored'"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(out / "x.npz"));
+}
+
+// The path of a CPU without AVX-512, forced on any machine: with oneDNN capped at AVX2 (as its
+// ONEDNN_MAX_CPU_ISA does) --precision bf16 is refused before anything is written, naming the
+// missing features and the precisions that work, and int8 runs on oneDNN's AVX2 kernels.
+TEST(GenerateTool, OnAnAvx2CpuRefusesBf16ClearlyAndRunsInt8) {
+  const Fixture& f = fixture();
+  const fs::path out = sh::testing::temp_dir("generate_tool_avx2");
+  const fs::path wav = f.corpus / "wave16k" / "1_alex_0_1_1.wav";
+  const char* before = std::getenv("ONEDNN_MAX_CPU_ISA");
+  const std::string saved = before ? before : "";
+  setenv("ONEDNN_MAX_CPU_ISA", "AVX2", 1);
+  auto r = sh::testing::run_tool("socialhumanoid-generate", {"--model", f.gen.string(), "--audio", wav.string(),
+                                                             "--precision", "bf16", "--out", (out / "b.npz").string(),
+                                                             "--report", (out / "b.json").string()});
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_NE(r.err.find("--precision: bf16 cannot run on this CPU"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("needs AVX512BW, AVX512VL, AVX512DQ"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("ONEDNN_MAX_CPU_ISA=AVX2"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("Use --precision fp32 or int8"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out / "b.npz"));
+  EXPECT_FALSE(fs::exists(out / "b.json"));
+  r = sh::testing::run_tool("socialhumanoid-generate", {"--model", f.gen.string(), "--audio", wav.string(),
+                                                        "--precision", "int8", "--out", (out / "i.npz").string(),
+                                                        "--report", (out / "i.json").string()});
+  if (saved.empty()) unsetenv("ONEDNN_MAX_CPU_ISA"); else setenv("ONEDNN_MAX_CPU_ISA", saved.c_str(), 1);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json rep = json::parse(read_file(out / "i.json"));
+  EXPECT_EQ(rep["machine"]["onednn_max_cpu_isa"], "AVX2");
+  const auto features = rep["machine"]["cpu_features"].get<std::vector<std::string>>();
+  EXPECT_EQ(std::count(features.begin(), features.end(), "AVX512F"), 0);
+  EXPECT_EQ(rep["metrics"]["frames"].get<int64_t>(), int64_t(io::read_wav_16k(wav).samples.size()) * 30 / 16000);
 }
 
 }  // namespace

@@ -1,4 +1,5 @@
-// socialhumanoid doctor: what this machine gives the toolkit (BLAS, threads, shared data).
+// socialhumanoid doctor: what this machine gives the toolkit (BLAS, threads, CPU features and the
+// generator precisions they allow, shared data).
 // Exit 1 if the BLAS is the reference one, which makes libtorch ~20x slower.
 #include <cstdio>
 
@@ -7,9 +8,10 @@
 #include "sh/core/report.h"
 #include "sh/core/runtime.h"
 #include "sh/core/tool.h"
+#include "sh/nn/precision.h"
 
 int main(int argc, char** argv) {
-  CLI::App app{"Check the machine: BLAS, threads, shared data"};
+  CLI::App app{"Check the machine: BLAS, threads, CPU features and generator precisions, shared data"};
   std::string report_path;
   app.add_option("--report", report_path, "write the findings as JSON");
   CLI11_PARSE(app, argc, argv);
@@ -21,6 +23,18 @@ int main(int argc, char** argv) {
     std::printf("BLAS        %s (%s)\n", blas.kind.c_str(), blas.path.empty() ? "-" : blas.path.c_str());
     std::printf("machine     %s\n", report.doc()["machine"].dump().c_str());
     std::printf("shared data %s\n", shared.empty() ? "absent (tests that need it skip)" : shared.c_str());
+    const sh::CpuFeatures& cpu = sh::cpu_features();
+    std::string names;
+    for (const auto& n : sh::feature_names(cpu)) names += (names.empty() ? "" : " ") + n;
+    std::printf("CPU         %s%s\n", names.empty() ? "no AVX2 or AVX-512 features" : names.c_str(),
+                cpu.isa_cap.empty() ? "" : (" (capped by ONEDNN_MAX_CPU_ISA=" + cpu.isa_cap + ")").c_str());
+    nlohmann::json precisions = nlohmann::json::object();
+    for (const auto& p : sh::nn::precision_support(cpu)) {
+      std::printf("precision   %-5s %-8s %s\n", p.name.c_str(), p.usable ? "usable" : "NOT", p.detail.c_str());
+      precisions[p.name] = {{"usable", p.usable}, {"detail", p.detail}};
+    }
+    report.metrics()["cpu_features"] = sh::feature_names(cpu);
+    report.metrics()["precisions"] = precisions;
     report.metrics()["blas"] = blas.kind;
     report.metrics()["blas_path"] = blas.path;
     report.metrics()["shared_dir"] = shared;

@@ -37,8 +37,9 @@ int main(int argc, char** argv) {
   app.add_option("--betas-from", betas_from, "copy the body shape (betas) from this BEAT2 npz");
   app.add_option("--threads", threads, "torch threads");
   app.add_option("--device", device, "cpu, cuda or cuda:N");
-  app.add_option("--precision", precision, "fp32 (default) or bf16: the networks in bfloat16 (faster at the paper size)")
-      ->check(CLI::IsMember({"fp32", "bf16"}));
+  app.add_option("--precision", precision, "fp32 (default); bf16 (AVX-512 CPUs) or int8 (the fastest on AVX2): faster at the paper "
+                 "size; socialhumanoid doctor lists what this CPU runs")
+      ->check(CLI::IsMember({"fp32", "bf16", "int8"}));
   app.add_option("--out", out, "BEAT2 npz to write")->required();
   app.add_option("--report", report, "JSON report");
   CLI11_PARSE(app, argc, argv);

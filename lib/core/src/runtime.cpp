@@ -6,10 +6,13 @@
 #include <omp.h>
 #include <unistd.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
 #include <thread>
+
+#include "sh/core/cpu.h"
 
 namespace sh {
 namespace {
@@ -82,6 +85,10 @@ nlohmann::json machine_summary() {
   const long pages = sysconf(_SC_PHYS_PAGES);
   const long page_size = sysconf(_SC_PAGE_SIZE);
   if (pages > 0 && page_size > 0) m["memory_gib"] = double(pages) * double(page_size) / (1ull << 30);
+  const CpuFeatures& f = cpu_features();
+  m["cpu_features"] = feature_names(f);
+  if (!f.isa_cap.empty()) m["onednn_max_cpu_isa"] = f.isa_cap;
+  if (const char* core = std::getenv("OPENBLAS_CORETYPE")) m["openblas_coretype"] = core;
   const BlasInfo blas = loaded_blas();
   m["blas"] = blas.kind;
   m["omp_threads"] = omp_get_max_threads();

@@ -12,6 +12,8 @@
 #include "sh/motion/parts.h"
 #include "sh/nn/flow.h"
 #include "sh/nn/gen_model.h"
+#include "sh/nn/layers.h"
+#include "sh/nn/precision.h"
 #include "sh/nn/tokenizer.h"
 
 namespace sh::generate {
@@ -47,6 +49,7 @@ Generator& Generator::operator=(Generator&&) noexcept = default;
 Generator::~Generator() = default;
 
 Generator Generator::load(const fs::path& run, const std::string& device, const std::string& precision) {
+  nn::require_precision(precision);  // before anything is read: the clear refusal comes first
   try {
     nn::GenModel model = nn::load_gen_model(run, device);
     if (!fs::exists(model.tokenizer)) throw Error(model.tokenizer.string(), "missing: the run's tokenizer copy");
@@ -62,6 +65,8 @@ Generator Generator::load(const fs::path& run, const std::string& device, const 
     if (precision == "bf16") {
       impl->dtype = torch::kBFloat16;
       impl->model.net->to(torch::kBFloat16);
+    } else if (precision == "int8") {
+      nn::quantize_int8(*impl->model.net);
     }
     // The first window's seed: the train-mean pose held for h tokens.
     const int h = impl->model.config.seed_tokens, fpt = impl->model.config.frames_per_token;

@@ -1,6 +1,5 @@
 #include "sh/nn/denoiser.h"
 
-#include "fast_ops.h"
 
 #include <cmath>
 #include <stdexcept>
@@ -84,12 +83,12 @@ torch::Tensor Rope::apply(const torch::Tensor& x) const {
 AttentionImpl::AttentionImpl(int dim_, int heads_, double dropout_, bool cross_)
     : dim(dim_), heads(heads_), dropout(dropout_), cross(cross_) {
   if (cross) {
-    q = register_module("q", torch::nn::Linear(dim, dim));
-    kv = register_module("kv", torch::nn::Linear(dim, 2 * dim));
+    q = register_module("q", Linear(dim, dim));
+    kv = register_module("kv", Linear(dim, 2 * dim));
   } else {
-    qkv = register_module("qkv", torch::nn::Linear(dim, 3 * dim));
+    qkv = register_module("qkv", Linear(dim, 3 * dim));
   }
-  out = register_module("out", torch::nn::Linear(dim, dim));
+  out = register_module("out", Linear(dim, dim));
 }
 
 torch::Tensor AttentionImpl::forward(const torch::Tensor& q_in, const torch::Tensor& kv_in, const Rope* rope_q,
@@ -98,12 +97,12 @@ torch::Tensor AttentionImpl::forward(const torch::Tensor& q_in, const torch::Ten
   torch::Tensor qh, kh, vh;  // (N, H, L, hd)
   if (cross) {
     const int64_t lk = kv_in.size(1);
-    qh = linear(q, q_in).view({n, lq, heads, hd}).transpose(1, 2);
-    auto kvh = linear(kv, kv_in).view({n, lk, 2, heads, hd}).permute({2, 0, 3, 1, 4});
+    qh = q(q_in).view({n, lq, heads, hd}).transpose(1, 2);
+    auto kvh = kv(kv_in).view({n, lk, 2, heads, hd}).permute({2, 0, 3, 1, 4});
     kh = kvh[0];
     vh = kvh[1];
   } else {
-    auto all = linear(qkv, q_in).view({n, lq, 3, heads, hd}).permute({2, 0, 3, 1, 4});
+    auto all = qkv(q_in).view({n, lq, 3, heads, hd}).permute({2, 0, 3, 1, 4});
     qh = all[0];
     kh = all[1];
     vh = all[2];
@@ -117,7 +116,7 @@ torch::Tensor AttentionImpl::forward(const torch::Tensor& q_in, const torch::Ten
     auto att = torch::softmax((qh.unsqueeze(-2) * kh.unsqueeze(-3)).sum(-1) * scale, -1);  // (N, H, Lq, Lk)
     if (dropout > 0 && is_training()) att = F::dropout(att, F::DropoutFuncOptions().p(dropout).training(true));
     auto o = (att.unsqueeze(-1) * vh.unsqueeze(-3)).sum(-2);  // (N, H, Lq, hd)
-    return linear(out, o.transpose(1, 2).reshape({n, lq, dim}));
+    return out(o.transpose(1, 2).reshape({n, lq, dim}));
   }
   // 3-D bmm over (N * H) rather than 4-D matmul (measured 5-10x slower in a microbenchmark,
   // ../shared/reference/stack-feasibility.md).
@@ -126,18 +125,18 @@ torch::Tensor AttentionImpl::forward(const torch::Tensor& q_in, const torch::Ten
   att = torch::softmax(att, -1);
   if (dropout > 0 && is_training()) att = F::dropout(att, F::DropoutFuncOptions().p(dropout).training(true));
   auto o = torch::bmm(att, v3).view({n, heads, lq, hd}).transpose(1, 2).reshape({n, lq, dim});
-  return linear(out, o);
+  return out(o);
 }
 
 MlpImpl::MlpImpl(int dim, int hidden, double dropout_) : dropout(dropout_) {
-  fc1 = register_module("fc1", torch::nn::Linear(dim, hidden));
-  fc2 = register_module("fc2", torch::nn::Linear(hidden, dim));
+  fc1 = register_module("fc1", Linear(dim, hidden));
+  fc2 = register_module("fc2", Linear(hidden, dim));
 }
 
 torch::Tensor MlpImpl::forward(const torch::Tensor& x) {
-  auto h = torch::gelu(linear(fc1, x));
+  auto h = torch::gelu(fc1(x));
   if (dropout > 0 && is_training()) h = F::dropout(h, F::DropoutFuncOptions().p(dropout).training(true));
-  return linear(fc2, h);
+  return fc2(h);
 }
 
 torch::Tensor drop_path(const torch::Tensor& x, double p, bool training) {
@@ -197,7 +196,7 @@ torch::Tensor SpatialTemporalBlockImpl::forward(const torch::Tensor& x_in, const
 AudioEncoderImpl::AudioEncoderImpl(const DenoiserConfig& c) : frames_per_token(c.frames_per_token) {
   const int w = c.audio_width;
   const auto conv = [&](int in, int out, int k, int dil) {
-    return torch::nn::Conv1d(torch::nn::Conv1dOptions(in, out, k).padding(dil * (k - 1) / 2).dilation(dil));
+    return Conv1d(torch::nn::Conv1dOptions(in, out, k).padding(dil * (k - 1) / 2).dilation(dil));
   };
   // Receptive field 1 + 6 + 4 (1 + 2 + 4 + 8) = 67 motion frames (about 2.2 s at 30 fps).
   conv_in = register_module("conv_in", conv(c.audio_channels, w, 7, 1));
@@ -209,10 +208,10 @@ AudioEncoderImpl::AudioEncoderImpl(const DenoiserConfig& c) : frames_per_token(c
 }
 
 torch::Tensor AudioEncoderImpl::forward(const torch::Tensor& audio) {
-  auto x = torch::gelu(conv1d(conv_in, audio.transpose(1, 2)));
-  x = x + conv1d(conv2, torch::gelu(conv1d(conv1, x)));
-  x = x + conv1d(conv4, torch::gelu(conv1d(conv3, x)));
-  x = conv1d(conv_out, torch::gelu(x));                                    // (B, cond_dim, T*4)
+  auto x = torch::gelu(conv_in(audio.transpose(1, 2)));
+  x = x + conv2(torch::gelu(conv1(x)));
+  x = x + conv4(torch::gelu(conv3(x)));
+  x = conv_out(torch::gelu(x));                                    // (B, cond_dim, T*4)
   x = F::avg_pool1d(x, F::AvgPool1dFuncOptions(frames_per_token));  // (B, cond_dim, T)
   return x.transpose(1, 2);
 }
@@ -226,16 +225,16 @@ DenoiserImpl::DenoiserImpl(const DenoiserConfig& c) : config(c) {
   u_b = register_parameter("u_b", torch::zeros({P, D}));
   v_w = register_parameter("v_w", torch::empty({P, d, D}).uniform_(-bo, bo));
   v_b = register_parameter("v_b", torch::zeros({P, D}));
-  if (c.seed_tokens > 0) seed_proj = register_module("seed_proj", torch::nn::Linear(c.seed_tokens * P * D, d));
+  if (c.seed_tokens > 0) seed_proj = register_module("seed_proj", Linear(c.seed_tokens * P * D, d));
   // The t - r embedding starts at zero, so an untrained net first behaves as a function of t.
-  time_h = register_module("time_h", torch::nn::Linear(torch::nn::LinearOptions(d, d).bias(false)));
+  time_h = register_module("time_h", Linear(torch::nn::LinearOptions(d, d).bias(false)));
   torch::NoGradGuard no_grad;
   time_h->weight.zero_();
-  time_fc1 = register_module("time_fc1", torch::nn::Linear(d, d));
-  time_fc2 = register_module("time_fc2", torch::nn::Linear(d, d));
-  guide_fc1 = register_module("guide_fc1", torch::nn::Linear(3 * d, d));
-  guide_fc2 = register_module("guide_fc2", torch::nn::Linear(d, d));
-  fuse = register_module("fuse", torch::nn::Linear(2 * d, d));
+  time_fc1 = register_module("time_fc1", Linear(d, d));
+  time_fc2 = register_module("time_fc2", Linear(d, d));
+  guide_fc1 = register_module("guide_fc1", Linear(3 * d, d));
+  guide_fc2 = register_module("guide_fc2", Linear(d, d));
+  fuse = register_module("fuse", Linear(2 * d, d));
   audio = register_module("audio", AudioEncoder(c));
   if (c.affect_condition) {
     emotion = register_module("emotion", torch::nn::Embedding(c.num_emotions + 1, cd));
@@ -306,7 +305,7 @@ DenoiserOutput DenoiserImpl::forward_encoded(const torch::Tensor& z, const torch
                          -1);
   emb = emb + guide_fc2(torch::silu(guide_fc1(gemb)));
   if (cf.seed_tokens > 0) emb = emb + seed_proj(seed.reshape({B, -1}));
-  h = linear(fuse, torch::cat({h, emb.view({B, 1, 1, d}).expand({B, P, T, d})}, -1));
+  h = fuse(torch::cat({h, emb.view({B, 1, 1, d}).expand({B, P, T, d})}, -1));
   h = rope_tokens.apply(h);
 
   if (!cross->is_empty()) {

@@ -1,12 +1,9 @@
 #include "sh/nn/rvq.h"
 
-#include "fast_ops.h"
-
 #include <cmath>
 
 namespace sh::nn {
 namespace F = torch::nn::functional;
-using torch::nn::Conv1d;
 using torch::nn::Conv1dOptions;
 
 ResBlockImpl::ResBlockImpl(int width, int dilation, double dropout) {
@@ -16,7 +13,7 @@ ResBlockImpl::ResBlockImpl(int width, int dilation, double dropout) {
 }
 
 torch::Tensor ResBlockImpl::forward(const torch::Tensor& x) {
-  return x + drop(conv1d(conv2, torch::relu(conv1d(conv1, torch::relu(x)))));
+  return x + drop(conv2(torch::relu(conv1(torch::relu(x)))));
 }
 
 Resnet1DImpl::Resnet1DImpl(int width, int depth, int growth, double dropout) {
@@ -45,14 +42,8 @@ EncoderImpl::EncoderImpl(int in_dims, const RvqModelConfig& c) {
 }
 
 namespace {
-// The Sequential's forward, with every convolution through conv1d (fast_ops.h).
 torch::Tensor run_layers(torch::nn::Sequential& net, torch::Tensor x) {
-  for (auto& layer : *net) {
-    if (auto conv = std::dynamic_pointer_cast<torch::nn::Conv1dImpl>(layer.ptr()))
-      x = conv1d(torch::nn::Conv1d(conv), x);
-    else
-      x = layer.forward(x);
-  }
+  for (auto& layer : *net) x = layer.forward(x);
   return x;
 }
 }  // namespace

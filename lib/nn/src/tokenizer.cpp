@@ -9,6 +9,7 @@
 #include "sh/motion/frame333.h"
 #include "sh/motion/parts.h"
 #include "sh/nn/checkpoint.h"
+#include "sh/nn/precision.h"
 #include "sh/nn/rvq.h"
 
 namespace sh::nn {
@@ -40,9 +41,7 @@ RvqTokenizer& RvqTokenizer::operator=(RvqTokenizer&&) noexcept = default;
 RvqTokenizer::~RvqTokenizer() = default;
 
 RvqTokenizer RvqTokenizer::load(const fs::path& path, const std::string& device, const std::string& precision) {
-  if (precision != "fp32" && precision != "bf16") {
-    throw Error("--precision", "unknown precision '" + precision + "' (fp32 or bf16)");
-  }
+  require_precision(precision);
   const Checkpoint c = load_checkpoint(path);
   auto impl = std::make_unique<Impl>();
   impl->dtype = precision == "bf16" ? torch::kBFloat16 : torch::kFloat32;
@@ -73,6 +72,7 @@ RvqTokenizer RvqTokenizer::load(const fs::path& path, const std::string& device,
     load_module_state(*model, c, name + ".", path);
     model->to(impl->device, impl->dtype);
     model->eval();
+    if (precision == "int8") quantize_int8(*model->decoder);
     impl->models.emplace_back(part, model);
   }
   return RvqTokenizer(std::move(impl));

@@ -24,7 +24,8 @@ BlasInfo loaded_blas();
 // threads <= 0 means: all cores.
 void init_process(int threads = 0);
 
-// Cores, CPU model, memory, BLAS: what a timing in a report was measured on.
+// Cores, CPU model and features (cpu.h; the ONEDNN_MAX_CPU_ISA and OPENBLAS_CORETYPE caps when
+// set), memory, BLAS: what a timing in a report was measured on.
 nlohmann::json machine_summary();
 
 }  // namespace sh

@@ -71,10 +71,11 @@ struct StreamStats {
 class Generator {
  public:
   // `run`: a train-gen run folder (checkpoint.pt and rvq.pt). sh::Error naming the file.
-  // precision "bf16" runs the denoiser and the RVQ decoders in bfloat16 (oneDNN's AVX-512 BF16
-  // kernels where the CPU has them): a paper-size window in two thirds of the fp32 time, at the
-  // accuracy docs/generation.md measures; "fp32" (the default) is exact to the trained model.
-  // sh::Error("--precision") for any other name (from the tokenizer's load).
+  // precision (sh/nn/precision.h): "fp32" (the default) is exact to the trained model; "bf16"
+  // runs the denoiser and the RVQ decoders in bfloat16 (CPUs with AVX-512; fastest with
+  // AVX512_BF16); "int8" runs their products in int8 (the fastest on AVX2-only CPUs), both at
+  // the accuracy docs/generation.md measures. sh::Error("--precision") for an unknown name or
+  // one this CPU cannot run, naming the missing features, before any file is read.
   static Generator load(const std::filesystem::path& run, const std::string& device = "cpu",
                         const std::string& precision = "fp32");
   Generator(Generator&&) noexcept;

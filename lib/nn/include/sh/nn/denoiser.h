@@ -26,6 +26,7 @@
 #include <torch/torch.h>
 
 #include "sh/nn/denoiser_config.h"
+#include "sh/nn/layers.h"
 
 namespace sh::nn {
 
@@ -66,14 +67,14 @@ struct AttentionImpl : torch::nn::Module {
   int dim, heads;
   double dropout;
   bool cross;
-  torch::nn::Linear qkv{nullptr}, q{nullptr}, kv{nullptr}, out{nullptr};
+  Linear qkv{nullptr}, q{nullptr}, kv{nullptr}, out{nullptr};
 };
 TORCH_MODULE(Attention);
 
 struct MlpImpl : torch::nn::Module {
   MlpImpl(int dim, int hidden, double dropout);
   torch::Tensor forward(const torch::Tensor& x);
-  torch::nn::Linear fc1{nullptr}, fc2{nullptr};
+  Linear fc1{nullptr}, fc2{nullptr};
   double dropout;
 };
 TORCH_MODULE(Mlp);
@@ -109,7 +110,7 @@ TORCH_MODULE(SpatialTemporalBlock);
 struct AudioEncoderImpl : torch::nn::Module {
   AudioEncoderImpl(const DenoiserConfig& c);
   torch::Tensor forward(const torch::Tensor& audio);  // (B, T*4, C) -> (B, T, cond_dim)
-  torch::nn::Conv1d conv_in{nullptr}, conv1{nullptr}, conv2{nullptr}, conv3{nullptr}, conv4{nullptr},
+  Conv1d conv_in{nullptr}, conv1{nullptr}, conv2{nullptr}, conv3{nullptr}, conv4{nullptr},
       conv_out{nullptr};
   int frames_per_token;
 };
@@ -137,7 +138,7 @@ struct DenoiserImpl : torch::nn::Module {
   DenoiserConfig config;
   torch::Tensor in_w, in_b;           // (P, D, d), (P, d)  per-part token projection
   torch::Tensor u_w, u_b, v_w, v_b;   // (P, d, D), (P, D)  per-part output heads
-  torch::nn::Linear seed_proj{nullptr}, time_h{nullptr}, time_fc1{nullptr}, time_fc2{nullptr},
+  Linear seed_proj{nullptr}, time_h{nullptr}, time_fc1{nullptr}, time_fc2{nullptr},
       guide_fc1{nullptr}, guide_fc2{nullptr}, fuse{nullptr};
   AudioEncoder audio{nullptr};
   torch::nn::Embedding emotion{nullptr}, speaker{nullptr};  // num + 1 rows: the last is "unknown"

@@ -22,6 +22,7 @@
 
 #include <torch/torch.h>
 
+#include "sh/nn/layers.h"
 #include "sh/nn/rvq_config.h"
 
 namespace sh::nn {
@@ -29,7 +30,7 @@ namespace sh::nn {
 struct ResBlockImpl : torch::nn::Module {
   ResBlockImpl(int width, int dilation, double dropout);
   torch::Tensor forward(const torch::Tensor& x);
-  torch::nn::Conv1d conv1{nullptr}, conv2{nullptr};
+  Conv1d conv1{nullptr}, conv2{nullptr};
   torch::nn::Dropout drop{nullptr};
 };
 TORCH_MODULE(ResBlock);

@@ -41,8 +41,9 @@ void set_torch_threads(int threads);
 class RvqTokenizer {
  public:
   // sh::Error naming the file for a missing, corrupt or mismatched checkpoint. precision: "fp32",
-  // or "bf16" to run the networks in bfloat16 (inputs and outputs stay float; see
-  // docs/generation.md for what it costs in accuracy and saves in time).
+  // "bf16" to run the networks in bfloat16, or "int8" to run the decoders' convolutions in int8
+  // (inputs and outputs stay float; sh/nn/precision.h says where each runs, docs/generation.md
+  // what it costs in accuracy and saves in time). sh::Error("--precision") where it cannot run.
   static RvqTokenizer load(const std::filesystem::path& checkpoint, const std::string& device = "cpu",
                            const std::string& precision = "fp32");
   RvqTokenizer(RvqTokenizer&&) noexcept;
