@@ -1,6 +1,8 @@
-// Speed of one-step generation at the paper size on 2 threads (issue 6): the denoiser forward
-// for one 128-frame window (batch 1, condition encoder included), the three paper-size RVQ
-// decodes, the whole one-step window, and the baselines beside it: Shortcut 8 steps, 25 Euler
+// Speed of one-step generation at the paper size on 2 threads (issues 6 and 15): the denoiser
+// forward for one 128-frame window (batch 1, condition encoder included), the three paper-size
+// RVQ decodes of a window's 32 tokens at once and of its 28 new tokens as generate streams them
+// (nn::DecoderStream), the whole one-step window (forward and streamed decodes, what a window
+// costs in generate), and the baselines beside it: Shortcut 8 steps, 25 Euler
 // steps of flow matching and ARKODE (adaptive Dormand-Prince) flow matching, each with and
 // without classifier-free guidance (with guidance they run the condition and the null
 // condition as one batch of 2; the iMF net takes the scale as input and needs one forward).
@@ -48,6 +50,30 @@ std::vector<torch::Tensor> decode_parts(std::vector<RvqVae>& decoders, const tor
   return out;
 }
 
+// A window's decode as generate runs it (nn::LatentDecoder): each part's new tokens (the last
+// hop of the window's 32) re-quantised and pushed through a DecoderStream that a first window
+// of 32 tokens has filled; the stream keeps only each layer's tail, so every call costs one hop.
+struct HopDecoder {
+  HopDecoder(std::vector<RvqVae>& decoders, const torch::Tensor& z0, int64_t hop) : models(&decoders), hop(hop) {
+    torch::NoGradGuard no_grad;
+    for (auto& m : decoders) streams.emplace_back(m->decoder);
+    push(z0, z0.size(2));
+  }
+  torch::Tensor push(const torch::Tensor& z0, int64_t n) {
+    torch::Tensor y;
+    for (size_t p = 0; p < models->size(); ++p) {
+      RvqVae& m = (*models)[p];
+      const torch::Tensor z = z0.select(1, static_cast<int64_t>(p)).narrow(1, z0.size(2) - n, n).transpose(1, 2);
+      y = streams[p].push(m->rvq->decode_codes(m->rvq->quantize_codes(z * m->config.latent_scale)));
+    }
+    return y;
+  }
+  torch::Tensor operator()(const torch::Tensor& z0) { return push(z0, hop); }
+  std::vector<RvqVae>* models;
+  std::vector<DecoderStream> streams;
+  int64_t hop;
+};
+
 struct Fixture {
   Fixture() {
     sh::init_process(2);
@@ -74,7 +100,16 @@ struct Fixture {
     }
   }
   std::vector<torch::Tensor> decode(const torch::Tensor& z0) { return decode_parts(decoders, z0); }
+  HopDecoder& hop_decoder() {
+    if (!hop) {
+      c10::InferenceMode im;
+      const auto& c = configs.at("imf");
+      hop = std::make_unique<HopDecoder>(decoders, noise, c.tokens - c.seed_tokens);
+    }
+    return *hop;
+  }
   std::map<std::string, DenoiserConfig> configs;
+  std::unique_ptr<HopDecoder> hop;
   std::map<std::string, Denoiser> nets;
   std::vector<RvqVae> decoders;
   torch::Tensor noise, seed;
@@ -179,6 +214,15 @@ struct Reduced {
     seed = f.seed.to(dtype);
   }
   torch::Tensor decode(const torch::Tensor& z0) { return decode_parts(decoders, z0).back(); }
+  HopDecoder& hop_decoder() {
+    if (!hop) {
+      c10::InferenceMode im;
+      const auto& c = fixture().configs.at("imf");
+      hop = std::make_unique<HopDecoder>(decoders, noise, c.tokens - c.seed_tokens);
+    }
+    return *hop;
+  }
+  std::unique_ptr<HopDecoder> hop;
   torch::ScalarType dtype;
   Denoiser net{nullptr};
   std::vector<RvqVae> decoders;
@@ -212,8 +256,19 @@ void decodes_reduced(benchmark::State& state, const std::string& precision) {
     return 0;
   });
 }
+void hop_decodes_reduced(benchmark::State& state, const std::string& precision) {
+  auto& b = reduced(precision);
+  auto& hop = b.hop_decoder();
+  c10::InferenceMode im;
+  timed(state, "3 hop decodes " + precision, [&] {
+    auto y = hop(b.noise);
+    benchmark::DoNotOptimize(y.data_ptr());
+    return 0;
+  });
+}
 void window_reduced(benchmark::State& state, const std::string& precision) {
   auto& b = reduced(precision);
+  auto& hop = b.hop_decoder();
   SampleOptions o;
   o.method = "onestep";
   o.cfg = 1.8;
@@ -221,7 +276,7 @@ void window_reduced(benchmark::State& state, const std::string& precision) {
     SampleStats s;
     auto z0 = sample(b.net, fixture().configs.at("imf"), b.noise, b.seed, b.cond, o, &s);
     c10::InferenceMode im;
-    auto y = b.decode(z0);
+    auto y = hop(z0);
     benchmark::DoNotOptimize(y.data_ptr());
     return s.nfe;
   });
@@ -237,12 +292,24 @@ void BM_RvqDecodes(benchmark::State& state) {
     benchmark::DoNotOptimize(out.back().data_ptr<float>());
     return 0;
   });
-  state.SetLabel("paper RVQ (width 512, 6 x 1024 codes) x upper, hands, lower on (1, 32, 128)");
+  state.SetLabel("paper RVQ (width 512, 6 x 1024 codes) x upper, hands, lower on (1, 32, 128), at once");
+}
+void BM_HopDecodes(benchmark::State& state) {
+  auto& f = fixture();
+  auto& hop = f.hop_decoder();
+  c10::InferenceMode im;
+  timed(state, "3 hop decodes", [&] {
+    auto y = hop(f.noise);
+    benchmark::DoNotOptimize(y.data_ptr<float>());
+    return 0;
+  });
+  state.SetLabel("the same decoders streamed: one window's 28 new tokens, as generate decodes them");
 }
 
 void window(benchmark::State& state, const std::string& name, const std::string& objective, const std::string& method,
             int steps, double cfg) {
   auto& f = fixture();
+  auto& hop = f.hop_decoder();
   auto& net = f.nets.at(objective);
   const auto& c = f.configs.at(objective);
   SampleOptions o;
@@ -253,11 +320,11 @@ void window(benchmark::State& state, const std::string& name, const std::string&
     SampleStats s;
     auto z0 = sample(net, c, f.noise, f.seed, f.cond, o, &s);
     c10::InferenceMode im;
-    auto out = f.decode(z0);
-    benchmark::DoNotOptimize(out.back().data_ptr<float>());
+    auto out = hop(z0);
+    benchmark::DoNotOptimize(out.data_ptr<float>());
     return s.nfe;
   });
-  state.SetLabel(objective + " net, " + method + ", cfg " + std::to_string(cfg).substr(0, 3) + ", with 3 decodes");
+  state.SetLabel(objective + " net, " + method + ", cfg " + std::to_string(cfg).substr(0, 3) + ", with 3 hop decodes");
 }
 
 void BM_WindowOneStep(benchmark::State& s) { window(s, "one-step window (iMF)", "imf", "onestep", 1, 1.8); }
@@ -347,6 +414,7 @@ BENCHMARK(BM_DenoiserForward)->Unit(benchmark::kMillisecond)->UseRealTime()->Min
 BENCHMARK(BM_DenoiserForwardNoCross)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK(BM_DenoiserForwardNoSt)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK(BM_RvqDecodes)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+BENCHMARK(BM_HopDecodes)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK(BM_WindowOneStep)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK(BM_WindowShortcut8)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
 BENCHMARK(BM_WindowShortcut8Cfg)->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
@@ -433,6 +501,8 @@ int main(int argc, char** argv) {
     benchmark::RegisterBenchmark(("BM_DenoiserForward_" + p).c_str(), forward_reduced, p)
         ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
     benchmark::RegisterBenchmark(("BM_RvqDecodes_" + p).c_str(), decodes_reduced, p)
+        ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
+    benchmark::RegisterBenchmark(("BM_HopDecodes_" + p).c_str(), hop_decodes_reduced, p)
         ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);
     benchmark::RegisterBenchmark(("BM_WindowOneStep_" + p).c_str(), window_reduced, p)
         ->Unit(benchmark::kMillisecond)->UseRealTime()->MinTime(2.0);

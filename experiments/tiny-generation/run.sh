@@ -7,7 +7,8 @@
 #   experiments/tiny-generation/run.sh [WORK_DIR]     (default: out/tiny-generation)
 #
 # Steps already done (a corpus, a finished run) are kept, so the script resumes where it stopped.
-# MODEL=RUN (e.g. models/demo) skips both trainings and scores that generator instead.
+# MODEL=RUN (e.g. models/demo) skips both trainings and scores that generator instead;
+# PRECISION=bf16 or int8 generates in that precision (generate --precision).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
@@ -50,7 +51,7 @@ generate_all() {  # folder name, emotion ("own" = each clip's own)
     local emotion="$want"
     [ "$want" = own ] && emotion="$(emotion_of "$sentence")"
     "$bin" generate --model "$model" --audio "$work/corpus/wave16k/$id.wav" --emotion "$emotion" \
-      --speaker "$speaker" --betas-from "$work/corpus/smplxflame_30/$id.npz" --out "$dir/$id.npz" \
+      --speaker "$speaker" --precision "${PRECISION:-fp32}" --betas-from "$work/corpus/smplxflame_30/$id.npz" --out "$dir/$id.npz" \
       --report "$dir/$id.json" > /dev/null
   done
 }

@@ -191,24 +191,6 @@ TEST(Generate, StreamingInChunksEqualsTheWholeClip) {
   EXPECT_EQ((streamed - whole.frames).cwiseAbs().maxCoeff(), 0.0);
 }
 
-TEST(Generate, ChunkedDecodingEqualsOneDecodeOfTheWholeStream) {
-  // With the decoders' receptive radius as context, decoding the latent stream in chunks gives
-  // the frames one decode of the whole stream gives (a context of 10^6 tokens holds every
-  // frame back until the end: a single decode).
-  const Generator g = Generator::load(fixture().gen);
-  const std::vector<float> samples = speech("2_bea_0_65_65");
-  GenerateOptions o;
-  o.emotion = "happiness";
-  const auto chunked = generate_clip(g, samples, o).frames;
-  GenerateOptions single = o;
-  single.decode_context_tokens = 1000000;
-  const auto whole = generate_clip(g, samples, single).frames;
-  ASSERT_EQ(chunked.rows(), whole.rows());
-  Eigen::Index worst = 0;
-  const double diff = (chunked - whole).rowwise().lpNorm<Eigen::Infinity>().maxCoeff(&worst);
-  EXPECT_LT(diff, 1e-4) << "worst frame " << worst;
-}
-
 TEST(Generate, DeterministicForASeedAndTheConditionMatters) {
   const Generator g = Generator::load(fixture().gen);
   const std::vector<float> samples = speech("2_bea_0_81_81");

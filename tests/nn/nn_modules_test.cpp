@@ -27,6 +27,32 @@ int64_t parameter_count(const torch::nn::Module& m) {
   return n;
 }
 
+// A decoder as a stream gives one forward's frames for any chunking, at the tiny and the paper
+// size (the paper's: width 512, dilations 9, 3, 1 at two rates).
+TEST(DecoderStream, ChunksOfAnySizeEqualOneForwardOfTheWholeSequence) {
+  for (const char* profile : {"tiny", "paper"}) {
+    torch::manual_seed(4);
+    const RvqModelConfig c = parse_rvq_config(rvq_profile(profile), profile).model;
+    RvqVae m = make_part_model(motion::Part::kUpper, c);
+    m->eval();
+    torch::NoGradGuard no_grad;
+    const torch::Tensor x = torch::randn({1, c.code_dim, 41});
+    const torch::Tensor whole = m->decoder(x);
+    DecoderStream stream(m->decoder);
+    std::vector<torch::Tensor> parts;
+    int64_t at = 0;
+    for (int64_t size : {2, 0, 1, 17, 9}) {
+      parts.push_back(stream.push(x.narrow(2, at, size)));
+      at += size;
+    }
+    parts.push_back(stream.push(x.narrow(2, at, x.size(2) - at)));
+    parts.push_back(stream.finish());
+    const torch::Tensor streamed = torch::cat(parts, 2);
+    ASSERT_EQ(streamed.sizes(), whole.sizes()) << profile;
+    EXPECT_LT(((streamed - whole).abs().max() / whole.abs().max()).item<double>(), 1e-5) << profile;
+  }
+}
+
 TEST(RvqVae, ShapesPerPartAndFourTimesDownsampling) {
   torch::manual_seed(0);
   const RvqModelConfig c = tiny();

@@ -145,6 +145,33 @@ TEST(TrainRvq, ShortRunBeatsTheMeanPoseAndTokensKeepTheFrameCount) {
   EXPECT_LT((from_codes - from_latents).cwiseAbs().maxCoeff(), 1e-3);
   // Jaw (joint 22) comes from the base unchanged.
   EXPECT_EQ(from_codes.block(0, 6 * 22, 37, 6), frames.block(0, 6 * 22, 37, 6));
+
+  // The latents decoded as a stream, in chunks of any size (none too), equal one decode of
+  // the whole sequence, and the stream holds frames back until their receptive field is in.
+  const motion::RowMatrixXd clip = test.clips[0].frames.cast<double>();
+  const Encoded all = tok.encode(clip);
+  const motion::RowMatrixXd once = tok.decode(all, true);
+  const int64_t n = all.parts[0].latent.rows(), D = tok.config().model.code_dim;
+  ASSERT_GT(n, 21);  // more than the chunks below
+  motion::RowMatrixXf side(n, 3 * D);
+  for (int p = 0; p < 3; ++p) side.middleCols(p * D, D) = all.parts[static_cast<size_t>(p)].latent;
+  LatentDecoder stream(tok);
+  motion::RowMatrixXd streamed(0, motion::kFrameDims);
+  const auto append = [&](const motion::RowMatrixXd& f) {
+    streamed.conservativeResize(streamed.rows() + f.rows(), Eigen::NoChange);
+    streamed.bottomRows(f.rows()) = f;
+  };
+  int64_t at = 0, held_back = 0;
+  for (int64_t size : {1, 5, 0, 12, 3}) {
+    append(stream.push(side.middleRows(at, size)));
+    at += size;
+    held_back = std::max(held_back, 4 * at - streamed.rows());
+  }
+  append(stream.push(side.bottomRows(n - at)));
+  append(stream.finish());
+  ASSERT_EQ(streamed.rows(), 4 * n);
+  EXPECT_GT(held_back, 4) << "frames near the newest token wait for the tokens after it";
+  EXPECT_LT((streamed.topRows(once.rows()) - once).cwiseAbs().maxCoeff(), 1e-5);
 }
 
 TEST(Tools, TrainResumeEncodeDecodeEval) {

@@ -129,7 +129,6 @@ void Generator::check(const GenerateOptions& o) const {
                              " in 1.." + std::to_string(window_frames() - seed_frames()));
   }
   if (o.lookahead_frames < 0) throw Error("--lookahead", "must be >= 0");
-  if (o.decode_context_tokens < -1) throw Error("--decode-context", "must be >= 0, or -1 for the decoder's radius");
   if (o.seam_blend_tokens < 0) throw Error("--seam-blend", "must be >= 0");
 }
 
@@ -141,12 +140,10 @@ struct Stream::State {
   int64_t buffer_start = 0, received = 0;
   int next_window = 0;
   torch::Tensor seed;
-  // The latent stream (parts side by side, tokens x P*D) from token latent_start on: only the
-  // tokens a later decode still needs are kept.
-  motion::RowMatrixXf latents;
-  int64_t latent_start = 0;
-  int64_t emitted_tokens = 0;  // tokens whose frames are out
-  int64_t context = 0;         // latent tokens of decoder context on each side (decode_range)
+  // The latent stream (parts side by side, P*D per token) goes into the decoders as it is
+  // made; the stream keeps only its last token (the next window's seam blend reads it).
+  std::unique_ptr<nn::LatentDecoder> decoder;
+  Eigen::RowVectorXf last_token;
   int64_t frames_out = 0;
   StreamStats stats;
   bool finished = false;
@@ -181,15 +178,15 @@ struct Stream::State {
   void blend_seam(torch::Tensor& z0, int first_new) {
     const nn::DenoiserConfig& c = g->model.config;
     const int B = o.seam_blend_tokens;
-    if (B <= 0 || first_new >= c.tokens || latents.rows() == 0) return;
+    if (B <= 0 || first_new >= c.tokens || last_token.size() == 0) return;
     for (int p = 0; p < c.parts; ++p) {
       Eigen::Map<motion::RowMatrixXf> m(z0[0][p].data_ptr<float>(), c.tokens, c.latent_dim);
-      const Eigen::RowVectorXf last = latents.block(latents.rows() - 1, int64_t(p) * c.latent_dim, 1, c.latent_dim);
-      blend_seam_tokens(m, first_new, last, B);
+      blend_seam_tokens(m, first_new, last_token.segment(int64_t(p) * c.latent_dim, c.latent_dim), B);
     }
   }
 
-  void make_window(int i) {
+  // Window i's new tokens (window 0: all of them), decoded as far as they make frames final.
+  MotionWindow make_window(int i) {
     const nn::DenoiserConfig& c = g->model.config;
     auto t0 = std::chrono::steady_clock::now();
     nn::Condition cond;
@@ -214,80 +211,50 @@ struct Stream::State {
     stats.nfe += ss.nfe;
     stats.denoise_s += seconds_since(t0);
     const int hop_tokens = o.hop_frames / c.frames_per_token;
-    // Append the window's new tokens (window 0: all of them) to the latent stream.
     const int first_new = i == 0 ? 0 : c.tokens - hop_tokens;
     if (i > 0) blend_seam(z0, first_new);
     seed = nn::seed_tokens(z0.narrow(2, hop_tokens, c.seed_tokens), c.seed_tokens).to(g->device, g->dtype);
-    const int64_t old_rows = latents.rows();
-    latents.conservativeResize(old_rows + c.tokens - first_new, int64_t(c.parts) * c.latent_dim);
+    motion::RowMatrixXf fresh(c.tokens - first_new, int64_t(c.parts) * c.latent_dim);
     for (int p = 0; p < c.parts; ++p) {
       const torch::Tensor zp = z0[0][p].contiguous();
       const Eigen::Map<const motion::RowMatrixXf> m(zp.data_ptr<float>(), c.tokens, c.latent_dim);
-      latents.block(old_rows, int64_t(p) * c.latent_dim, c.tokens - first_new, c.latent_dim) =
-          m.bottomRows(c.tokens - first_new);
+      fresh.middleCols(int64_t(p) * c.latent_dim, c.latent_dim) = m.bottomRows(c.tokens - first_new);
     }
+    last_token = fresh.bottomRows(1);
     ++stats.windows;
-  }
-
-  int64_t latent_end() const { return latent_start + latents.rows(); }
-
-  // The frames of latent-stream tokens [from, to), decoded with up to `context` tokens of
-  // context on each side. The RVQ decoder is convolutional: a token nearer the edge of what it is given than
-  // the decoder's receptive radius comes out different (zero padding). Decoding with that much
-  // context on the left, and holding back the last `context` tokens until a later window gives
-  // them as much on the right, makes the chunks equal one decode of the whole sequence, as the
-  // reference decodes it.
-  RowMatrixXd decode_range(int64_t from, int64_t to) {
-    const auto t0 = std::chrono::steady_clock::now();
-    const nn::DenoiserConfig& c = g->model.config;
-    const int64_t begin = std::max(latent_start, from - context);
-    const int64_t end = std::min(latent_end(), to + context);
-    const int64_t n = end - begin;
-    nn::Encoded e;
-    e.frames = static_cast<int>(n * c.frames_per_token);
-    for (int p = 0; p < c.parts; ++p) {
-      nn::PartTokens pt;
-      pt.part = g->parts[static_cast<size_t>(p)];
-      pt.latent = latents.block(begin - latent_start, int64_t(p) * c.latent_dim, n, c.latent_dim);
-      e.parts.push_back(std::move(pt));
-    }
-    const RowMatrixXd frames = g->tokenizer.decode(e, true);
-    stats.decode_s += seconds_since(t0);
-    return frames.middleRows((from - begin) * c.frames_per_token, (to - from) * c.frames_per_token);
-  }
-
-  // Frames of the tokens not yet out, up to `to`; drops latents and audio no later step needs.
-  MotionWindow emit_until(int64_t to) {
-    const int fpt = g->model.config.frames_per_token;
+    t0 = std::chrono::steady_clock::now();
     MotionWindow w;
-    w.first_frame = emitted_tokens * fpt;
-    if (to > emitted_tokens) {
-      w.frames = decode_range(emitted_tokens, to);
-      emitted_tokens = to;
-    }
-    frames_out = emitted_tokens * fpt;
-    const int64_t keep_latents = std::max(latent_start, emitted_tokens - context);
-    if (keep_latents > latent_start) {
-      const int64_t drop = keep_latents - latent_start;
-      latents = motion::RowMatrixXf(latents.bottomRows(latents.rows() - drop));
-      latent_start = keep_latents;
-    }
-    const int64_t next_start = int64_t(next_window) * o.hop_frames;
+    w.first_frame = frames_out;
+    w.frames = decoder->push(fresh);
+    frames_out += w.frames.rows();
+    stats.decode_s += seconds_since(t0);
+    drop_audio_before(next_window);
+    return w;
+  }
+
+  // The frames the decoders still hold back: the stream has ended.
+  MotionWindow flush() {
+    const auto t0 = std::chrono::steady_clock::now();
+    MotionWindow w;
+    w.first_frame = frames_out;
+    w.frames = decoder->finish();
+    frames_out += w.frames.rows();
+    stats.decode_s += seconds_since(t0);
+    return w;
+  }
+
+  // Drops the audio no window from `window` on reads.
+  void drop_audio_before(int window) {
+    const int64_t next_start = int64_t(window) * o.hop_frames;
     const int64_t k0 = std::max<int64_t>(0, next_start - kMarginFrames) / 3 * 3;
     const int64_t keep_from = audio::motion_frame_span(k0, kSampleRate, kFps).begin;
     if (keep_from > buffer_start) {
       buffer.erase(buffer.begin(), buffer.begin() + std::min<int64_t>(keep_from - buffer_start, int64_t(buffer.size())));
       buffer_start = keep_from;
     }
-    return w;
   }
 
-  // Makes window `next_window` and gives the frames that are final now: all but the last
-  // `context` tokens of the latent stream.
-  MotionWindow emit() {
-    make_window(next_window++);
-    return emit_until(std::max(emitted_tokens, latent_end() - context));
-  }
+  MotionWindow emit() { return make_window(next_window++); }
 };
 
 Stream::Stream(const Generator& generator, const GenerateOptions& options) : s_(std::make_unique<State>()) {
@@ -297,8 +264,7 @@ Stream::Stream(const Generator& generator, const GenerateOptions& options) : s_(
   if (s_->o.hop_frames == 0) s_->o.hop_frames = generator.window_frames() - generator.seed_frames();
   s_->emotion = motion::emotion_from_name(options.emotion);  // -1 for "unknown"
   s_->seed = s_->g->seed0;
-  s_->context = options.decode_context_tokens >= 0 ? options.decode_context_tokens
-                                                   : s_->g->tokenizer.decoder_radius_tokens();
+  s_->decoder = std::make_unique<nn::LatentDecoder>(s_->g->tokenizer);
 }
 Stream::Stream(Stream&&) noexcept = default;
 Stream::~Stream() = default;
@@ -329,7 +295,7 @@ std::vector<MotionWindow> Stream::finish() {
     out.push_back(s_->emit());
   }
   {
-    MotionWindow rest = s_->emit_until(s_->latent_end());
+    MotionWindow rest = s_->flush();
     if (rest.frames.rows() > 0) out.push_back(std::move(rest));
   }
   // Cut everything at the audio's last frame.

@@ -77,7 +77,7 @@ torch::Tensor Rope::apply(const torch::Tensor& x) const {
   }
   const int64_t half = x.size(-1) / 2;
   auto swapped = torch::cat({x.narrow(-1, half, half), x.narrow(-1, 0, half)}, -1);
-  return x * *c + swapped * *s;
+  return torch::addcmul(x * *c, swapped, *s);
 }
 
 AttentionImpl::AttentionImpl(int dim_, int heads_, double dropout_, bool cross_)

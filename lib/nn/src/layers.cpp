@@ -62,27 +62,33 @@ torch::Tensor LinearImpl::forward(const torch::Tensor& x) {
 
 torch::Tensor Conv1dImpl::forward(const torch::Tensor& x) {
   const auto* padding = c10::get_if<torch::ExpandingArray<1>>(&options.padding());
-  if (int8_applies(int8, x) && padding) {
+  const bool plain = padding && options.stride()->at(0) == 1 && options.groups() == 1 &&
+                     c10::holds_alternative<torch::enumtype::kZeros>(options.padding_mode());
+  if (!plain) return torch::nn::Conv1dImpl::forward(x);
+  return forward_padded(x, (**padding)[0]);
+}
+
+torch::Tensor Conv1dImpl::forward_padded(const torch::Tensor& x, int64_t p) {
+  if (int8_applies(int8, x)) {
     // (B, C, T) -> time-major (B, T + 2p, C); the taps side by side give (B * T_out, k C), the
-    // order of the packed weight's (out, k, C) rows.
-    const int64_t p = (**padding)[0], k = options.kernel_size()->at(0), d = options.dilation()->at(0);
+    // order of the packed weight's (out, k, C) rows. The output is time-major too, seen as
+    // (B, out, T): a chain of these convolutions (with ReLUs and sums between, which keep the
+    // layout) then never transposes its activations.
+    const int64_t k = options.kernel_size()->at(0), d = options.dilation()->at(0);
     const int64_t B = x.size(0), C = x.size(1), T = x.size(2) + 2 * p - d * (k - 1);
-    const torch::Tensor xt = torch::constant_pad_nd(x, {p, p}).transpose(1, 2);
+    const torch::Tensor xt = p > 0 ? torch::constant_pad_nd(x.transpose(1, 2), {0, 0, p, p}) : x.transpose(1, 2);
+    if (k == 1) return int8.apply(xt.reshape({B * T, C})).view({B, T, -1}).transpose(1, 2);
     std::vector<torch::Tensor> taps;
     for (int64_t j = 0; j < k; ++j) taps.push_back(xt.narrow(1, j * d, T));
-    const torch::Tensor cols = k == 1 ? xt.reshape({B * T, C}) : torch::cat(taps, 2).view({B * T, k * C});
-    return int8.apply(cols).view({B, T, -1}).transpose(1, 2);
+    return int8.apply(torch::cat(taps, 2).view({B * T, k * C})).view({B, T, -1}).transpose(1, 2);
   }
   const bool inference = !torch::GradMode::is_enabled() && !x._fw_grad(0).defined();
   const auto dtype = x.scalar_type();
-  if (!inference || !padding || !x.device().is_cpu() || !at::hasMKLDNN() ||
-      !c10::holds_alternative<torch::enumtype::kZeros>(options.padding_mode()) ||
-      (dtype != torch::kFloat && dtype != torch::kBFloat16))
-    return torch::nn::Conv1dImpl::forward(x);
+  if (!inference || !x.device().is_cpu() || !at::hasMKLDNN() || (dtype != torch::kFloat && dtype != torch::kBFloat16))
+    return torch::conv1d(x, weight, bias, 1, p, options.dilation()->at(0), 1);
   c10::optional<torch::Tensor> b;
   if (bias.defined()) b = bias;
-  return at::mkldnn_convolution(x.contiguous(), weight, b, *padding, *options.stride(), *options.dilation(),
-                                options.groups());
+  return at::mkldnn_convolution(x.contiguous(), weight, b, {p}, {1}, *options.dilation(), 1);
 }
 
 void quantize_int8(torch::nn::Module& root) {

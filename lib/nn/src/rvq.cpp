@@ -103,8 +103,11 @@ double perplexity_of(const torch::Tensor& codes, int64_t k) {
 
 }  // namespace
 
-torch::Tensor QuantizerImpl::inference_codebook() {
-  if (is_training() || torch::GradMode::is_enabled()) return projected_codebook();
+QuantizerImpl::InferenceCodebook QuantizerImpl::inference_codebook() {
+  if (is_training() || torch::GradMode::is_enabled()) {
+    const torch::Tensor cb = projected_codebook();
+    return {cb, cb.pow(2).sum(1)};
+  }
   std::vector<int64_t> key;
   for (const torch::Tensor* t : {&codebook, &proj->weight, &proj->bias}) {
     key.push_back(reinterpret_cast<int64_t>(t->data_ptr()));
@@ -112,8 +115,9 @@ torch::Tensor QuantizerImpl::inference_codebook() {
     key.push_back(static_cast<int64_t>(t->scalar_type()));
   }
   const std::lock_guard<std::mutex> lock(cache_mutex_);
-  if (!cached_.defined() || key != cached_key_) {
-    cached_ = projected_codebook();
+  if (!cached_.codes.defined() || key != cached_key_) {
+    const torch::Tensor cb = projected_codebook();
+    cached_ = {cb, cb.pow(2).sum(1)};
     cached_key_ = std::move(key);
   }
   return cached_;
@@ -121,11 +125,13 @@ torch::Tensor QuantizerImpl::inference_codebook() {
 
 torch::Tensor QuantizerImpl::nearest(const torch::Tensor& x) {
   torch::NoGradGuard no_grad;
-  return distances(x, inference_codebook()).argmin(1);
+  const InferenceCodebook cb = inference_codebook();
+  // |x - c|^2 = |x|^2 - 2 x.c + |c|^2, and |x|^2 is the same for every code: one addmm.
+  return torch::addmm(cb.norms, x, cb.codes.t(), 1.0, -2.0).argmin(1);
 }
 
 torch::Tensor QuantizerImpl::lookup(const torch::Tensor& codes) {
-  return inference_codebook().index_select(0, codes);
+  return inference_codebook().codes.index_select(0, codes);
 }
 
 QuantizeResult QuantizerImpl::forward(const torch::Tensor& x) {

@@ -114,6 +114,16 @@ motion::RowMatrixXf to_matrix(const torch::Tensor& t) {
   return m;
 }
 
+// A part's normalised decoder output (at least out.rows() x part dims) into its raw columns.
+void write_part_columns(RowMatrixXd& out, Part part, const motion::RowMatrixXf& m, const motion::NormStats& st) {
+  const std::vector<int>& cols = motion::part_columns(part);
+  for (size_t j = 0; j < cols.size(); ++j) {
+    out.col(cols[j]) =
+        (m.col(static_cast<Eigen::Index>(j)).head(out.rows()).cast<double>().array() * st.std[cols[j]] + st.mean[cols[j]])
+            .matrix();
+  }
+}
+
 }  // namespace
 
 Encoded RvqTokenizer::encode(const RowMatrixXd& frames) const {
@@ -170,12 +180,58 @@ RowMatrixXd RvqTokenizer::decode(const Encoded& tokens, bool from_latents, const
     }
     const motion::RowMatrixXf m = to_matrix(y.squeeze(0));
     if (m.rows() < T) throw std::invalid_argument("RvqTokenizer::decode: fewer tokens than frames / 4");
-    const std::vector<int>& cols = motion::part_columns(part);
-    for (size_t j = 0; j < cols.size(); ++j) {
-      out.col(cols[j]) = (m.col(j).head(T).cast<double>().array() * st.std[cols[j]] + st.mean[cols[j]]).matrix();
-    }
+    write_part_columns(out, part, m, st);
   }
   return out;
+}
+
+struct LatentDecoder::Impl {
+  RvqTokenizer::Impl* tok = nullptr;  // the modules run (not change) through it
+  std::vector<DecoderStream> streams;  // one per model, in RvqTokenizer::parts() order
+
+  // Each part's decoder output (1, C, m) as raw frames; every part's decoder has the same
+  // layers, so each gives the same m.
+  RowMatrixXd frames(const std::vector<torch::Tensor>& outputs) const {
+    const int64_t m = outputs.empty() ? 0 : outputs[0].size(2);
+    RowMatrixXd out = tok->stats.mean.transpose().replicate(m, 1);
+    for (size_t p = 0; p < outputs.size(); ++p) {
+      if (outputs[p].size(2) != m) throw std::logic_error("LatentDecoder: parts out of step");
+      if (m > 0) write_part_columns(out, tok->models[p].first, to_matrix(outputs[p].squeeze(0).t()), tok->stats);
+    }
+    return out;
+  }
+};
+
+LatentDecoder::LatentDecoder(const RvqTokenizer& tokenizer) : impl_(std::make_unique<Impl>()) {
+  impl_->tok = tokenizer.impl_.get();
+  for (auto& [part, model] : impl_->tok->models) impl_->streams.emplace_back(model->decoder);
+}
+LatentDecoder::LatentDecoder(LatentDecoder&&) noexcept = default;
+LatentDecoder::~LatentDecoder() = default;
+
+RowMatrixXd LatentDecoder::push(const motion::RowMatrixXf& latents) {
+  RvqTokenizer::Impl& t = *impl_->tok;
+  const int64_t D = t.config.model.code_dim;
+  if (latents.cols() != D * static_cast<int64_t>(t.models.size()))
+    throw std::invalid_argument("LatentDecoder::push: expected n x " + std::to_string(D * t.models.size()) + " latents");
+  if (latents.rows() == 0) return RowMatrixXd(0, motion::kFrameDims);
+  torch::NoGradGuard no_grad;
+  const torch::Tensor all = to_tensor(latents).to(t.device, t.dtype);  // (n, P D)
+  std::vector<torch::Tensor> outputs;
+  for (size_t p = 0; p < t.models.size(); ++p) {
+    RvqVae& model = t.models[p].second;
+    const torch::Tensor z = all.narrow(1, static_cast<int64_t>(p) * D, D).t().unsqueeze(0);  // (1, D, n)
+    const torch::Tensor q = model->rvq->decode_codes(model->rvq->quantize_codes(z * model->config.latent_scale));
+    outputs.push_back(impl_->streams[p].push(q));
+  }
+  return impl_->frames(outputs);
+}
+
+RowMatrixXd LatentDecoder::finish() {
+  torch::NoGradGuard no_grad;
+  std::vector<torch::Tensor> outputs;
+  for (auto& s : impl_->streams) outputs.push_back(s.finish());
+  return impl_->frames(outputs);
 }
 
 RowMatrixXd RvqTokenizer::reconstruct(const RowMatrixXd& frames) const {

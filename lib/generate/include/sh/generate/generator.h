@@ -8,9 +8,10 @@
 //   of the train-mean pose, a neutral start); one-step sampling z0 = eps - u(eps, t=1, r=0, c)
 //   with the history clamped to the seed; the new tokens join one latent stream, as the
 //   reference concatenates them;
-//   the stream is decoded through the RVQ decoders in chunks, each with the decoders' receptive
-//   radius of latent tokens as context on both sides (the last tokens wait for the next window),
-//   so the chunks equal one decode of the whole stream and meet without a seam;
+//   the stream goes through the RVQ decoders as it grows (nn::LatentDecoder): each window's new
+//   tokens are decoded once, and a frame comes out when the decoders' receptive field for it is
+//   in (the last tokens wait for the next window), so the frames equal one decode of the whole
+//   stream and meet without a seam;
 //   a window is made once its audio plus a look-ahead of `lookahead_frames` has arrived (the
 //   onset envelope needs ~64 ms after a frame).
 // Audio features of a window are computed from its own samples with a margin on either side, and
@@ -40,15 +41,11 @@ struct GenerateOptions {
   uint64_t seed = 0;
   int hop_frames = 0;               // 0: window - seed span (112 for the paper's 128-frame windows)
   int lookahead_frames = 15;        // audio needed past a window's end before it is made
-  // Latent tokens of decoder context on each side of a decoded chunk; -1: the decoders'
-  // receptive radius, which makes chunked decoding equal one decode of the whole stream (and
-  // delays frames by that many tokens). Less trades exactness for latency.
-  int decode_context_tokens = -1;
   // A window's first new tokens cross-faded from the last seed token: new token k (0-based) of
   // the first B keeps ((k + 1) / (B + 1))^2 of itself and takes the rest from the seed's last
   // token, so a jump between the seed and what the denoiser made of it is spread over B + 1
-  // token steps instead of one frame step. Only tokens no decode has read are changed: streaming
-  // and chunked decoding stay equal to one decode of the whole stream. 0: none. 2 by default
+  // token steps instead of one frame step. Only new tokens, before they reach the decoders, are
+  // changed: the decoded stream stays equal to one decode of the whole latent sequence. 0: none. 2 by default
   // (keeping 1/9 and 4/9): on models/demo's 10-minute stream every join is below the other
   // steps' 99th percentile for neutral, anger, happiness and sadness, with the mean speed of the
   // other steps unchanged; the linear ramp (1/3, 2/3) left one join of 160 above it and needed

@@ -41,6 +41,9 @@ TORCH_MODULE(Linear);
 struct Conv1dImpl : torch::nn::Conv1dImpl {
   using torch::nn::Conv1dImpl::Conv1dImpl;
   torch::Tensor forward(const torch::Tensor& x);
+  // The same convolution with `padding` zeros on each side instead of the configured ones
+  // (stride 1 and zero padding only): a stream passes 0 and keeps the context itself.
+  torch::Tensor forward_padded(const torch::Tensor& x, int64_t padding);
   Int8Product int8;  // over the unfolded taps (stride 1 and zero padding only)
 };
 TORCH_MODULE(Conv1d);

@@ -78,14 +78,17 @@ struct QuantizerImpl : torch::nn::Module {
   torch::Tensor codebook, code_sum, code_count, inited;
 
  private:
-  // Decoding (eval mode, no gradient) asks for the projected codebook twice per stage and
-  // call, a K x D x D product (1024 x 128 x 128 at the paper size: 1.2 GFLOP of a window's
+  // Decoding (eval mode, no gradient) asks for the projected codebook (and its squared norms)
+  // twice per stage and call, a K x D x D product (1024 x 128 x 128 at the paper size: 1.2 GFLOP of a window's
   // three decodes); it is kept while the codebook and the projection are the same tensors at
   // the same version. The dataset loaders encode clips from several threads with one
   // tokenizer, so the cache is behind a mutex (unguarded, two threads could fill it at once).
-  torch::Tensor inference_codebook();
+  struct InferenceCodebook {
+    torch::Tensor codes, norms;  // (K, D) projected codes, (K) their squared norms
+  };
+  InferenceCodebook inference_codebook();
   std::mutex cache_mutex_;
-  torch::Tensor cached_;
+  InferenceCodebook cached_;
   std::vector<int64_t> cached_key_;
 };
 TORCH_MODULE(Quantizer);
@@ -133,6 +136,27 @@ struct RvqVaeImpl : torch::nn::Module {
   Decoder decoder{nullptr};
 };
 TORCH_MODULE(RvqVae);
+
+// A decoder run as a stream: latent tokens (quantised, (1, code_dim, n)) go in as they come,
+// frames come out as soon as every token in their receptive field is in, and all the frames
+// together equal one decoder forward on the whole sequence. Each convolution keeps the tail of
+// its input that its next outputs still read (zero padding before the first token and at
+// finish(), as the whole decode pads); a residual block keeps the inputs its branch has not yet
+// answered. Each token's work is done once: a window's decode costs its new tokens, not its
+// tokens plus the receptive radius on both sides. Inference only (no autograd). The decoder
+// must outlive the stream.
+class DecoderStream {
+ public:
+  explicit DecoderStream(Decoder& decoder);
+  DecoderStream(DecoderStream&&) noexcept;
+  ~DecoderStream();
+  torch::Tensor push(const torch::Tensor& tokens);  // (1, code_dim, n) -> (1, out, m), m >= 0
+  torch::Tensor finish();                           // the frames still held back
+  struct Stage;
+
+ private:
+  std::vector<std::unique_ptr<Stage>> stages_;
+};
 
 // Parameters and buffers by dotted name, as PyTorch's state_dict() names them.
 std::vector<std::pair<std::string, torch::Tensor>> state_tensors(const torch::nn::Module& m);

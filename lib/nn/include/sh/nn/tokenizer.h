@@ -35,6 +35,27 @@ struct Encoded {
   const PartTokens* find(motion::Part part) const;
 };
 
+class RvqTokenizer;
+
+// The latent stream of a generator decoded as it grows (nn::DecoderStream for each part): push
+// the next tokens, get the frames whose decoders' receptive field is complete; finish() gives
+// the rest. All the frames together equal decode() of the whole latent sequence (from latents,
+// other columns the train mean). The tokenizer must outlive it.
+class LatentDecoder {
+ public:
+  explicit LatentDecoder(const RvqTokenizer& tokenizer);
+  LatentDecoder(LatentDecoder&&) noexcept;
+  ~LatentDecoder();
+  // n x (parts x code_dim) latents, the parts side by side in RvqTokenizer::parts() order ->
+  // raw m x 333 frames (m >= 0).
+  motion::RowMatrixXd push(const motion::RowMatrixXf& latents);
+  motion::RowMatrixXd finish();
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 // torch's intra-op thread count for this process (libtorch defaults to 1 on these machines).
 void set_torch_threads(int threads);
 
@@ -71,6 +92,7 @@ class RvqTokenizer {
   motion::RowMatrixXd reconstruct(const motion::RowMatrixXd& frames) const;
 
  private:
+  friend class LatentDecoder;
   struct Impl;
   explicit RvqTokenizer(std::unique_ptr<Impl> impl);
   std::unique_ptr<Impl> impl_;
