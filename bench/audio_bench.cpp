@@ -64,4 +64,4 @@ BENCHMARK(BM_FrameFeatures)->Arg(60)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
-BENCHMARK_MAIN();
+

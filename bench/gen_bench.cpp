@@ -30,6 +30,7 @@
 #include <benchmark/benchmark.h>
 #include <torch/csrc/autograd/profiler_legacy.h>
 
+#include "machine_context.h"
 #include "sh/core/cpu.h"
 #include "sh/core/runtime.h"
 #include "sh/nn/denoiser.h"
@@ -509,6 +510,7 @@ int main(int argc, char** argv) {
   }
   benchmark::Initialize(&argc, argv);
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  sh::bench::add_machine_context();
   benchmark::RunSpecifiedBenchmarks();
   benchmark::Shutdown();
   const auto& f = figures();

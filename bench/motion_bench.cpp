@@ -68,4 +68,4 @@ BENCHMARK(BM_StandinFK)->Arg(128)->Arg(1906);
 
 }  // namespace
 
-BENCHMARK_MAIN();
+

@@ -55,4 +55,4 @@ BENCHMARK(BM_RvqTrainStepTiny)->Arg(0)->Unit(benchmark::kMillisecond)->UseRealTi
 
 }  // namespace
 
-BENCHMARK_MAIN();
+

@@ -134,4 +134,4 @@ BENCHMARK(BM_BuiltinScene_NoShadows_1280x720)->Unit(benchmark::kMillisecond)->Mi
 BENCHMARK(BM_OfficialG1Meshes_1280x720)->Unit(benchmark::kMillisecond)->MinTime(3.0)->UseRealTime();
 BENCHMARK(BM_Video_1280x720_H264)->Unit(benchmark::kMillisecond)->Iterations(2)->UseRealTime();
 
-BENCHMARK_MAIN();
+

@@ -149,4 +149,4 @@ BENCHMARK(BM_SelfCollisionFrame)->Unit(benchmark::kMicrosecond);
 
 }  // namespace
 
-BENCHMARK_MAIN();
+

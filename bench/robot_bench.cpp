@@ -110,4 +110,4 @@ BENCHMARK(BM_FkAnd14BodyJacobians);
 
 }  // namespace
 
-BENCHMARK_MAIN();
+

@@ -80,4 +80,4 @@ BENCHMARK(BM_ClosedLoop10s)->Unit(benchmark::kMillisecond)->Iterations(3);
 
 }  // namespace
 
-BENCHMARK_MAIN();
+
