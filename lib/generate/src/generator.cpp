@@ -49,7 +49,7 @@ Generator& Generator::operator=(Generator&&) noexcept = default;
 Generator::~Generator() = default;
 
 Generator Generator::load(const fs::path& run, const std::string& device, const std::string& precision) {
-  nn::require_precision(precision);  // before anything is read: the clear refusal comes first
+  nn::require_precision(precision, device);  // before anything is read: the clear refusal comes first
   try {
     nn::GenModel model = nn::load_gen_model(run, device);
     if (!fs::exists(model.tokenizer)) throw Error(model.tokenizer.string(), "missing: the run's tokenizer copy");

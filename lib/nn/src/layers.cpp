@@ -30,6 +30,8 @@ void Int8Product::pack(const torch::Tensor& weight, const torch::Tensor& bias) {
   const torch::Tensor scales = (w.abs().amax(1) / 127.0).clamp_min(1e-12).to(torch::kDouble);
   const torch::Tensor wq =
       torch::quantize_per_channel(w, scales, torch::zeros({w.size(0)}, torch::kLong), 0, torch::kQInt8);
+  // The engine is process-wide in libtorch; packing picks it, and the packed weights then run
+  // on it whatever is set later.
   at::globalContext().setQEngine(at::QEngine::ONEDNN);
   static const c10::OperatorHandle prepack = op("quantized::linear_prepack");
   c10::optional<torch::Tensor> b;

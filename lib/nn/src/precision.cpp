@@ -51,6 +51,13 @@ std::vector<PrecisionSupport> precision_support(const CpuFeatures& cpu) {
   return out;
 }
 
+void require_precision(const std::string& precision, const std::string& device, const CpuFeatures& cpu) {
+  if (precision == "int8" && device != "cpu")
+    throw Error("--precision", "int8 runs on the CPU only (libtorch's oneDNN engine), not on '" + device +
+                                   "': use fp32 or bf16 there");
+  require_precision(precision, cpu);
+}
+
 void require_precision(const std::string& precision, const CpuFeatures& cpu) {
   const std::vector<PrecisionSupport> all = precision_support(cpu);
   std::vector<std::string> usable, names;

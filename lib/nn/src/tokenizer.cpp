@@ -41,7 +41,7 @@ RvqTokenizer& RvqTokenizer::operator=(RvqTokenizer&&) noexcept = default;
 RvqTokenizer::~RvqTokenizer() = default;
 
 RvqTokenizer RvqTokenizer::load(const fs::path& path, const std::string& device, const std::string& precision) {
-  require_precision(precision);
+  require_precision(precision, device);
   const Checkpoint c = load_checkpoint(path);
   auto impl = std::make_unique<Impl>();
   impl->dtype = precision == "bf16" ? torch::kBFloat16 : torch::kFloat32;

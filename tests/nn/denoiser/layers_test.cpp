@@ -85,6 +85,7 @@ TEST(Precision, Bf16NeedsTheAvx512SubsetsAndTheRefusalNamesWhatWorks) {
   EXPECT_TRUE(capped[1].usable);
   EXPECT_NE(capped[1].detail.find("without AVX512_BF16"), std::string::npos) << capped[1].detail;
   EXPECT_SH_ERROR(require_precision("fp16", avx2), "--precision", "unknown precision 'fp16' (fp32, bf16, int8)");
+  EXPECT_SH_ERROR(require_precision("int8", std::string("cuda"), parse_cpu_flags(kZen5)), "--precision", "CPU only");
   // int8 needs AVX2: a CPU with SSE only has fp32 alone.
   EXPECT_SH_ERROR(require_precision("int8", parse_cpu_flags("fpu sse4_2")), "--precision", "Use --precision fp32 (");
 }

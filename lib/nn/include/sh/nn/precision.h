@@ -28,5 +28,8 @@ std::vector<PrecisionSupport> precision_support(const CpuFeatures& cpu = cpu_fea
 // sh::Error("--precision", ...) when `precision` is not a precision, or cannot run on `cpu`:
 // the message names the missing CPU features and the precisions that will work.
 void require_precision(const std::string& precision, const CpuFeatures& cpu = cpu_features());
+// The same for networks on `device` ("cpu", "cuda", ...): int8 is the CPU's only.
+void require_precision(const std::string& precision, const std::string& device,
+                       const CpuFeatures& cpu = cpu_features());
 
 }  // namespace sh::nn
