@@ -369,7 +369,7 @@ TEST(Generate, TenMinutesOfSpeechStreamContinuouslyInFlatMemory) {
               rss_after_minute, rss_end, seconds, 600.0 / seconds);
   EXPECT_EQ(s.frames_out(), 18000);
   EXPECT_GT(r.chunks, 100);
-  // That decoding in chunks adds no seam is exact (ChunkedDecodingEqualsOneDecodeOfTheWholeStream);
+  // That decoding in chunks adds no seam is exact (DecoderStream.ChunksOfAnySizeEqualOneForwardOfTheWholeSequence);
   // whether the denoiser continues its seed smoothly (the joins) is the trained model's
   // property: this test's model trained for 30 steps. docs/generation.md has a trained one's.
   EXPECT_LT(rss_end - rss_after_minute, 8.0) << "the stream keeps only what later windows need";
