@@ -62,12 +62,29 @@ torch::Tensor LinearImpl::forward(const torch::Tensor& x) {
   return torch::addmm(bias, x.reshape({-1, x.size(-1)}), weight.t()).view(sizes);
 }
 
+namespace {
+
+// Inference on the CPU in float or bfloat16 with zero padding of a given size: oneDNN directly.
+bool onednn_applies(const torch::nn::detail::ConvNdOptions<1>& o, const torch::Tensor& x) {
+  const auto dtype = x.scalar_type();
+  return !torch::GradMode::is_enabled() && !x._fw_grad(0).defined() && x.device().is_cpu() && at::hasMKLDNN() &&
+         (dtype == torch::kFloat || dtype == torch::kBFloat16) &&
+         c10::holds_alternative<torch::enumtype::kZeros>(o.padding_mode());
+}
+
+}  // namespace
+
 torch::Tensor Conv1dImpl::forward(const torch::Tensor& x) {
   const auto* padding = c10::get_if<torch::ExpandingArray<1>>(&options.padding());
-  const bool plain = padding && options.stride()->at(0) == 1 && options.groups() == 1 &&
-                     c10::holds_alternative<torch::enumtype::kZeros>(options.padding_mode());
-  if (!plain) return torch::nn::Conv1dImpl::forward(x);
-  return forward_padded(x, (**padding)[0]);
+  if (!padding) return torch::nn::Conv1dImpl::forward(x);
+  if (options.stride()->at(0) == 1 && options.groups() == 1 &&
+      c10::holds_alternative<torch::enumtype::kZeros>(options.padding_mode()))
+    return forward_padded(x, (**padding)[0]);
+  if (!onednn_applies(options, x)) return torch::nn::Conv1dImpl::forward(x);
+  c10::optional<torch::Tensor> b;  // strided (the encoders' downsampling): oneDNN, never int8
+  if (bias.defined()) b = bias;
+  return at::mkldnn_convolution(x.contiguous(), weight, b, *padding, *options.stride(), *options.dilation(),
+                                options.groups());
 }
 
 torch::Tensor Conv1dImpl::forward_padded(const torch::Tensor& x, int64_t p) {
@@ -84,10 +101,7 @@ torch::Tensor Conv1dImpl::forward_padded(const torch::Tensor& x, int64_t p) {
     for (int64_t j = 0; j < k; ++j) taps.push_back(xt.narrow(1, j * d, T));
     return int8.apply(torch::cat(taps, 2).view({B * T, k * C})).view({B, T, -1}).transpose(1, 2);
   }
-  const bool inference = !torch::GradMode::is_enabled() && !x._fw_grad(0).defined();
-  const auto dtype = x.scalar_type();
-  if (!inference || !x.device().is_cpu() || !at::hasMKLDNN() || (dtype != torch::kFloat && dtype != torch::kBFloat16))
-    return torch::conv1d(x, weight, bias, 1, p, options.dilation()->at(0), 1);
+  if (!onednn_applies(options, x)) return torch::conv1d(x, weight, bias, 1, p, options.dilation()->at(0), 1);
   c10::optional<torch::Tensor> b;
   if (bias.defined()) b = bias;
   return at::mkldnn_convolution(x.contiguous(), weight, b, {p}, {1}, *options.dilation(), 1);
