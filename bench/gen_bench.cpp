@@ -546,7 +546,8 @@ int main(int argc, char** argv) {
     if (fw != f.end())
       std::printf(" forward %.2f ms%s", fw->second.ms, avx512 ? (fw->second.ms <= 20 ? " (met)" : " (NOT met)") : "");
     if (w != f.end())
-      std::printf(", window %.2f ms (%s)", w->second.ms, w->second.ms <= (avx512 ? 50 : 60) ? "met" : "NOT met");
+      std::printf("%s window %.2f ms (%s)", fw != f.end() ? "," : "", w->second.ms,
+                  w->second.ms <= (avx512 ? 50 : 60) ? "met" : "NOT met");
     std::printf("\n");
   }
   return 0;
