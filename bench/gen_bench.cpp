@@ -364,7 +364,8 @@ void BM_GemmCross(benchmark::State& s) { gemm(s, 32, 768, 3072, false); }
 void BM_GemmStOneDnn(benchmark::State& s) { gemm(s, 96, 256, 1024, true); }
 void BM_GemmCrossOneDnn(benchmark::State& s) { gemm(s, 32, 768, 3072, true); }
 
-// `bench_gen --profile`: where one forward's (and one window's three decodes') time goes, op by
+// `bench_gen --profile`: where one forward's (and one window's three decodes', at once and as a
+// streamed hop) time goes, op by
 // op. Runs `fn` `reps` times under libtorch's (legacy) profiler and prints, per op name, the
 // self time (the op's span minus the ops it called) per call, largest first. Thread-pool work
 // done for an op is inside its span on the calling thread; the profiler's own cost per op
@@ -491,10 +492,12 @@ int main(int argc, char** argv) {
     };
     profile("denoiser forward fp32", [&] { forward(f.nets.at("imf"), f.noise, f.seed, f.cond); }, 50);
     profile("3 RVQ decodes fp32", [&] { f.decode(f.noise); }, 50);
+    profile("3 hop decodes fp32", [&] { f.hop_decoder()(f.noise); }, 50);
     for (const auto& p : reduced_precisions) {
       auto& b = reduced(p);
       profile("denoiser forward " + p, [&] { forward(b.net, b.noise, b.seed, b.cond); }, 50);
       profile("3 RVQ decodes " + p, [&] { b.decode(b.noise); }, 50);
+      profile("3 hop decodes " + p, [&] { b.hop_decoder()(b.noise); }, 50);
     }
     return 0;
   }
