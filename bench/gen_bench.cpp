@@ -110,11 +110,11 @@ struct Fixture {
     return *hop;
   }
   std::map<std::string, DenoiserConfig> configs;
-  std::unique_ptr<HopDecoder> hop;
   std::map<std::string, Denoiser> nets;
   std::vector<RvqVae> decoders;
   torch::Tensor noise, seed;
   Condition cond;
+  std::unique_ptr<HopDecoder> hop;  // after the decoders it streams, so it goes first
 };
 
 Fixture& fixture() {
@@ -223,12 +223,12 @@ struct Reduced {
     }
     return *hop;
   }
-  std::unique_ptr<HopDecoder> hop;
   torch::ScalarType dtype;
   Denoiser net{nullptr};
   std::vector<RvqVae> decoders;
   torch::Tensor noise, seed;
   Condition cond;
+  std::unique_ptr<HopDecoder> hop;  // after the decoders it streams, so it goes first
 };
 Reduced& reduced(const std::string& precision) {
   static std::map<std::string, std::unique_ptr<Reduced>> all;

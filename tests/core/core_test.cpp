@@ -115,9 +115,14 @@ TEST(CoreCpu, FlagsAreReadAndCappedAtTheOneDnnLevel) {
   const sh::CpuFeatures avx2 = sh::parse_cpu_flags(zen5, "avx2");
   EXPECT_EQ(avx2.isa_cap, "AVX2");
   EXPECT_EQ(sh::feature_names(avx2), (std::vector<std::string>{"AVX2", "FMA"}));
+  // The levels are not one ladder: AVX2_VNNI is below no AVX-512 level.
   const sh::CpuFeatures core = sh::parse_cpu_flags(zen5, "AVX512_CORE");
-  EXPECT_TRUE(core.avx512bw && core.avx_vnni);
-  EXPECT_FALSE(core.avx512_vnni || core.avx512_bf16);
+  EXPECT_TRUE(core.avx512bw);
+  EXPECT_FALSE(core.avx512_vnni || core.avx512_bf16 || core.avx_vnni);
+  EXPECT_FALSE(sh::parse_cpu_flags(zen5, "AVX512_CORE_BF16").avx_vnni);
+  const sh::CpuFeatures vnni2 = sh::parse_cpu_flags(zen5, "AVX2_VNNI");
+  EXPECT_TRUE(vnni2.avx_vnni && vnni2.avx2);
+  EXPECT_FALSE(vnni2.avx512f);
   EXPECT_EQ(sh::feature_names(sh::parse_cpu_flags(zen5, "ALL")).size(), 9u);
   EXPECT_TRUE(sh::parse_cpu_flags("fpu sse4_2").isa_cap.empty());
   EXPECT_TRUE(sh::feature_names(sh::parse_cpu_flags("fpu sse4_2")).empty());

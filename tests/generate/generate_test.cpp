@@ -151,6 +151,26 @@ TEST(TrainGen, RefusesBadInput) {
   EXPECT_SH_ERROR(Generator::load(f.rvq / "checkpoint.pt"), (f.rvq / "checkpoint.pt").string(), "format");
 }
 
+// Speech shorter than one motion frame (or none) ends with no motion and no error: the
+// decoders were never fed and have nothing to give; a second finish is a logic error.
+TEST(Generate, AudioShorterThanAFrameGivesNoMotion) {
+  const Generator g = Generator::load(fixture().gen);
+  GenerateOptions o;
+  Stream s(g, o);
+  const std::vector<float> few(300, 0.01f);
+  s.push_audio(few.data(), few.size());
+  std::vector<MotionWindow> windows;
+  EXPECT_NO_THROW(windows = s.finish());
+  int64_t frames = 0;
+  for (const auto& w : windows) frames += w.frames.rows();
+  EXPECT_EQ(frames, 0);
+  EXPECT_EQ(s.frames_out(), 0);
+  EXPECT_THROW(s.finish(), std::logic_error);
+  Stream empty(g, o);
+  EXPECT_TRUE(empty.finish().empty());
+  EXPECT_EQ(generate_clip(g, few, o).frames.rows(), 0);
+}
+
 TEST(Generate, StreamingInChunksEqualsTheWholeClip) {
   const Generator g = Generator::load(fixture().gen);
   const std::vector<float> samples = speech("1_alex_0_73_73");
@@ -432,7 +452,7 @@ TEST(GenerateTool, OnAnAvx2CpuRefusesBf16ClearlyAndRunsInt8) {
                                                              "--precision", "bf16", "--out", (out / "b.npz").string(),
                                                              "--report", (out / "b.json").string()});
   EXPECT_EQ(r.exit_code, 1) << r.err;
-  EXPECT_NE(r.err.find("--precision: bf16 cannot run on this CPU"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("--precision: bf16 cannot run here: it needs"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("needs AVX512BW, AVX512VL, AVX512DQ"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("ONEDNN_MAX_CPU_ISA=AVX2"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("Use --precision fp32 or int8"), std::string::npos) << r.err;

@@ -10,15 +10,26 @@
 namespace sh {
 namespace {
 
-// oneDNN 2.6's ONEDNN_MAX_CPU_ISA levels, lowest first, and the first feature each one adds.
-int cap_level(const std::string& cap) {
-  static const std::vector<std::string> levels = {"SSE41",       "AVX",         "AVX2",
-                                                  "AVX2_VNNI",   "AVX512_CORE", "AVX512_CORE_VNNI",
-                                                  "AVX512_CORE_BF16", "AVX512_CORE_AMX"};
-  if (cap.empty() || cap == "ALL") return static_cast<int>(levels.size());
-  const auto it = std::find(levels.begin(), levels.end(), cap);
-  if (it == levels.end()) throw std::invalid_argument("ONEDNN_MAX_CPU_ISA: unknown level '" + cap + "'");
-  return static_cast<int>(it - levels.begin());
+// oneDNN 2.6's ONEDNN_MAX_CPU_ISA values and which of the features below each lets oneDNN use.
+// They are not one ladder: AVX2_VNNI (AVX2 with VEX-encoded VNNI) is below none of the AVX-512
+// levels, so avx_vnni counts only under it (or no cap).
+enum Feature : unsigned {
+  kAvx2 = 1, kAvx512 = 2, kAvx512Vnni = 4, kAvx512Bf16 = 8, kAmx = 16, kAvxVnni = 32, kAll = 63
+};
+unsigned allowed(const std::string& cap) {
+  static const std::vector<std::pair<std::string, unsigned>> caps = {
+      {"SSE41", 0u},
+      {"AVX", 0u},
+      {"AVX2", kAvx2},
+      {"AVX2_VNNI", kAvx2 | kAvxVnni},
+      {"AVX512_CORE", kAvx2 | kAvx512},
+      {"AVX512_CORE_VNNI", kAvx2 | kAvx512 | kAvx512Vnni},
+      {"AVX512_CORE_BF16", kAvx2 | kAvx512 | kAvx512Vnni | kAvx512Bf16},
+      {"AVX512_CORE_AMX", kAvx2 | kAvx512 | kAvx512Vnni | kAvx512Bf16 | kAmx}};
+  if (cap.empty() || cap == "ALL") return kAll;
+  for (const auto& [name, mask] : caps)
+    if (name == cap) return mask;
+  throw std::invalid_argument("ONEDNN_MAX_CPU_ISA: unknown level '" + cap + "'");
 }
 
 std::string upper(std::string s) {
@@ -34,20 +45,20 @@ CpuFeatures parse_cpu_flags(const std::string& flags, const std::string& isa_cap
   for (std::string w; in >> w;) has.insert(w);
   CpuFeatures f;
   f.isa_cap = upper(isa_cap);
-  const int level = cap_level(f.isa_cap);
-  const auto take = [&](const char* name, int needs_level) { return has.count(name) > 0 && level >= needs_level; };
-  f.avx2 = take("avx2", 2);
-  f.fma = take("fma", 2);
-  f.avx_vnni = take("avx_vnni", 3);
-  f.avx512f = take("avx512f", 4);
-  f.avx512bw = take("avx512bw", 4);
-  f.avx512vl = take("avx512vl", 4);
-  f.avx512dq = take("avx512dq", 4);
-  f.avx512_vnni = take("avx512_vnni", 5);
-  f.avx512_bf16 = take("avx512_bf16", 6);
-  f.amx_tile = take("amx_tile", 7);
-  f.amx_bf16 = take("amx_bf16", 7);
-  f.amx_int8 = take("amx_int8", 7);
+  const unsigned mask = allowed(f.isa_cap);
+  const auto take = [&](const char* name, unsigned feature) { return has.count(name) > 0 && (mask & feature); };
+  f.avx2 = take("avx2", kAvx2);
+  f.fma = take("fma", kAvx2);
+  f.avx_vnni = take("avx_vnni", kAvxVnni);
+  f.avx512f = take("avx512f", kAvx512);
+  f.avx512bw = take("avx512bw", kAvx512);
+  f.avx512vl = take("avx512vl", kAvx512);
+  f.avx512dq = take("avx512dq", kAvx512);
+  f.avx512_vnni = take("avx512_vnni", kAvx512Vnni);
+  f.avx512_bf16 = take("avx512_bf16", kAvx512Bf16);
+  f.amx_tile = take("amx_tile", kAmx);
+  f.amx_bf16 = take("amx_bf16", kAmx);
+  f.amx_int8 = take("amx_int8", kAmx);
   return f;
 }
 

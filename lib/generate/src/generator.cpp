@@ -286,6 +286,7 @@ std::vector<MotionWindow> Stream::pull() {
 }
 
 std::vector<MotionWindow> Stream::finish() {
+  if (s_->finished) throw std::logic_error("Stream::finish twice");
   torch::NoGradGuard no_grad;
   std::vector<MotionWindow> out = pull();
   s_->finished = true;

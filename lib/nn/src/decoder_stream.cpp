@@ -89,6 +89,7 @@ DecoderStream::DecoderStream(Decoder& decoder) {
     const auto ptr = layer.ptr();
     if (auto* c = dynamic_cast<Conv1dImpl*>(ptr.get())) {
       stages_.push_back(std::make_unique<ConvStage>(c));
+      out_channels_ = c->options.out_channels();
     } else if (auto* r = dynamic_cast<Resnet1DImpl*>(ptr.get())) {
       for (const auto& b : *r->blocks) stages_.push_back(std::make_unique<ResBlockStage>(b->as<ResBlockImpl>()));
     } else if (dynamic_cast<torch::nn::ReLUImpl*>(ptr.get()) || dynamic_cast<torch::nn::UpsampleImpl*>(ptr.get())) {
@@ -102,6 +103,8 @@ DecoderStream::DecoderStream(DecoderStream&&) noexcept = default;
 DecoderStream::~DecoderStream() = default;
 
 torch::Tensor DecoderStream::push(const torch::Tensor& tokens) {
+  if (finished_) throw std::logic_error("DecoderStream::push after finish");
+  pushed_ = true;
   torch::NoGradGuard no_grad;
   torch::Tensor x = tokens;
   for (auto& s : stages_) x = s->push(x);
@@ -109,6 +112,9 @@ torch::Tensor DecoderStream::push(const torch::Tensor& tokens) {
 }
 
 torch::Tensor DecoderStream::finish() {
+  if (finished_) throw std::logic_error("DecoderStream::finish twice");
+  finished_ = true;
+  if (!pushed_) return torch::empty({1, out_channels_, 0});
   torch::NoGradGuard no_grad;
   torch::Tensor x;
   for (auto& s : stages_) {

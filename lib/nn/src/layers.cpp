@@ -2,6 +2,7 @@
 
 #include <ATen/core/dispatch/Dispatcher.h>
 
+#include <mutex>
 #include <stdexcept>
 
 #include "sh/core/cpu.h"
@@ -30,14 +31,18 @@ void Int8Product::pack(const torch::Tensor& weight, const torch::Tensor& bias) {
   const torch::Tensor scales = (w.abs().amax(1) / 127.0).clamp_min(1e-12).to(torch::kDouble);
   const torch::Tensor wq =
       torch::quantize_per_channel(w, scales, torch::zeros({w.size(0)}, torch::kLong), 0, torch::kQInt8);
-  // The engine is process-wide in libtorch; packing picks it, and the packed weights then run
-  // on it whatever is set later.
-  at::globalContext().setQEngine(at::QEngine::ONEDNN);
+  // The engine is process-wide in libtorch; packing picks it (under a lock: generators may load
+  // from several threads), and the packed weights then run on it whatever is set later.
+  static std::mutex engine_mutex;
   static const c10::OperatorHandle prepack = op("quantized::linear_prepack");
   c10::optional<torch::Tensor> b;
   if (bias.defined()) b = bias.detach().to(torch::kFloat).contiguous();
   torch::jit::Stack stack{wq, b};
-  prepack.callBoxed(&stack);
+  {
+    const std::lock_guard<std::mutex> lock(engine_mutex);
+    at::globalContext().setQEngine(at::QEngine::ONEDNN);
+    prepack.callBoxed(&stack);
+  }
   params = stack.at(0);
   const CpuFeatures& cpu = cpu_features();
   reduce_range = !(cpu.avx512_vnni || cpu.avx_vnni || cpu.amx_int8);

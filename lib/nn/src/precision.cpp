@@ -40,7 +40,7 @@ std::vector<PrecisionSupport> precision_support(const CpuFeatures& cpu) {
   }
 
   if (!has_onednn_int8()) {
-    out.push_back({"int8", false, "this libtorch has no oneDNN quantized engine"});
+    out.push_back({"int8", false, "needs libtorch's oneDNN quantized engine, which this libtorch lacks"});
   } else if (!cpu.avx2) {
     out.push_back({"int8", false, "needs AVX2 (oneDNN's fast int8 kernels)"});
   } else {
@@ -52,10 +52,13 @@ std::vector<PrecisionSupport> precision_support(const CpuFeatures& cpu) {
 }
 
 void require_precision(const std::string& precision, const std::string& device, const CpuFeatures& cpu) {
-  if (precision == "int8" && device != "cpu")
+  if (device == "cpu") return require_precision(precision, cpu);
+  // Off the CPU its features do not matter; the names still do, and int8 is the CPU's only.
+  if (precision == "int8")
     throw Error("--precision", "int8 runs on the CPU only (libtorch's oneDNN engine), not on '" + device +
                                    "': use fp32 or bf16 there");
-  require_precision(precision, cpu);
+  if (precision != "fp32" && precision != "bf16")
+    throw Error("--precision", "unknown precision '" + precision + "' (fp32, bf16, int8)");
 }
 
 void require_precision(const std::string& precision, const CpuFeatures& cpu) {
@@ -69,7 +72,7 @@ void require_precision(const std::string& precision, const CpuFeatures& cpu) {
   if (it == all.end()) throw Error("--precision", "unknown precision '" + precision + "' (" + join(names, ", ") + ")");
   if (it->usable) return;
   const std::vector<std::string> present = feature_names(cpu);
-  throw Error("--precision", precision + " cannot run on this CPU: it " + it->detail + "; the CPU has " +
+  throw Error("--precision", precision + " cannot run here: it " + it->detail + "; the CPU has " +
                                  (present.empty() ? std::string("none of the AVX2/AVX-512 features") : join(present, " ")) +
                                  (cpu.isa_cap.empty() ? "" : " (capped by ONEDNN_MAX_CPU_ISA=" + cpu.isa_cap + ")") +
                                  ". Use --precision " + join(usable, " or ") +

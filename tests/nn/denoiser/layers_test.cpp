@@ -24,7 +24,7 @@ bool int8_usable() {
 // int8 rounding (and not exactly: the int8 kernels ran), with autograd the float one exactly.
 TEST(Int8Layers, LinearAndDilatedConvolutionGiveTheFloatOutputWithinRounding) {
   if (!int8_usable()) {
-    EXPECT_SH_ERROR(require_precision("int8"), "--precision", "int8 cannot run on this CPU");
+    EXPECT_SH_ERROR(require_precision("int8"), "--precision", "int8 cannot run here");
     return;
   }
   torch::manual_seed(3);
@@ -86,6 +86,9 @@ TEST(Precision, Bf16NeedsTheAvx512SubsetsAndTheRefusalNamesWhatWorks) {
   EXPECT_NE(capped[1].detail.find("without AVX512_BF16"), std::string::npos) << capped[1].detail;
   EXPECT_SH_ERROR(require_precision("fp16", avx2), "--precision", "unknown precision 'fp16' (fp32, bf16, int8)");
   EXPECT_SH_ERROR(require_precision("int8", std::string("cuda"), parse_cpu_flags(kZen5)), "--precision", "CPU only");
+  // Off the CPU the CPU's features do not matter.
+  EXPECT_NO_THROW(require_precision("bf16", std::string("cuda"), avx2));
+  EXPECT_SH_ERROR(require_precision("fp16", std::string("cuda"), avx2), "--precision", "unknown precision");
   // int8 needs AVX2: a CPU with SSE only has fp32 alone.
   EXPECT_SH_ERROR(require_precision("int8", parse_cpu_flags("fpu sse4_2")), "--precision", "Use --precision fp32 (");
 }

@@ -11,7 +11,7 @@
 //   the stream goes through the RVQ decoders as it grows (nn::LatentDecoder): each window's new
 //   tokens are decoded once, and a frame comes out when the decoders' receptive field for it is
 //   in (the last tokens wait for the next window), so the frames equal one decode of the whole
-//   stream and meet without a seam;
+//   stream (within int8 rounding for precision "int8") and meet without a seam;
 //   a window is made once its audio plus a look-ahead of `lookahead_frames` has arrived (the
 //   onset envelope needs ~64 ms after a frame).
 // Audio features of a window are computed from its own samples with a margin on either side, and
@@ -45,7 +45,7 @@ struct GenerateOptions {
   // the first B keeps ((k + 1) / (B + 1))^2 of itself and takes the rest from the seed's last
   // token, so a jump between the seed and what the denoiser made of it is spread over B + 1
   // token steps instead of one frame step. Only new tokens, before they reach the decoders, are
-  // changed: the decoded stream stays equal to one decode of the whole latent sequence. 0: none. 2 by default
+  // changed: the decoded stream stays one decode of the whole latent sequence. 0: none. 2 by default
   // (keeping 1/9 and 4/9): on models/demo's 10-minute stream every join is below the other
   // steps' 99th percentile for neutral, anger, happiness and sadness, with the mean speed of the
   // other steps unchanged; the linear ramp (1/3, 2/3) left one join of 160 above it and needed

@@ -139,7 +139,9 @@ TORCH_MODULE(RvqVae);
 
 // A decoder run as a stream: latent tokens (quantised, (1, code_dim, n)) go in as they come,
 // frames come out as soon as every token in their receptive field is in, and all the frames
-// together equal one decoder forward on the whole sequence. Each convolution keeps the tail of
+// together equal one decoder forward on the whole sequence (in fp32 and bf16 to rounding of
+// the same products; after quantize_int8 within int8 rounding, as activations are quantised
+// per call and so per chunk). Each convolution keeps the tail of
 // its input that its next outputs still read (zero padding before the first token and at
 // finish(), as the whole decode pads); a residual block keeps the inputs its branch has not yet
 // answered. Each token's work is done once: a window's decode costs its new tokens, not its
@@ -151,11 +153,15 @@ class DecoderStream {
   DecoderStream(DecoderStream&&) noexcept;
   ~DecoderStream();
   torch::Tensor push(const torch::Tensor& tokens);  // (1, code_dim, n) -> (1, out, m), m >= 0
-  torch::Tensor finish();                           // the frames still held back
+  // The frames still held back (none if nothing was pushed); the stream then ends: another
+  // push or finish is std::logic_error.
+  torch::Tensor finish();
   struct Stage;
 
  private:
   std::vector<std::unique_ptr<Stage>> stages_;
+  int64_t out_channels_ = 0;
+  bool pushed_ = false, finished_ = false;
 };
 
 // Parameters and buffers by dotted name, as PyTorch's state_dict() names them.

@@ -39,8 +39,9 @@ class RvqTokenizer;
 
 // The latent stream of a generator decoded as it grows (nn::DecoderStream for each part): push
 // the next tokens, get the frames whose decoders' receptive field is complete; finish() gives
-// the rest. All the frames together equal decode() of the whole latent sequence (from latents,
-// other columns the train mean). The tokenizer must outlive it.
+// the rest (none if nothing was pushed). All the frames together equal decode() of the whole
+// latent sequence (from latents, other columns the train mean; loaded in int8, within int8
+// rounding: the activations are quantised per chunk). The tokenizer must outlive it.
 class LatentDecoder {
  public:
   explicit LatentDecoder(const RvqTokenizer& tokenizer);
@@ -75,8 +76,8 @@ class RvqTokenizer {
   const motion::NormStats& stats() const;  // 333-d, of the train split
   int64_t step() const;
   // How many latent tokens on either side of a token reach its decoded frames (the decoder's
-  // receptive radius, rounded up): decoding a stretch of latents with this much context on
-  // both sides gives the same frames as decoding the whole sequence.
+  // receptive radius, rounded up): a LatentDecoder holds a token's frames back until this many
+  // tokens after it are in.
   int decoder_radius_tokens() const;
   std::vector<motion::Part> parts() const;  // the parts this checkpoint has models for
 
