@@ -70,6 +70,15 @@ struct HopDecoder {
     return y;
   }
   torch::Tensor operator()(const torch::Tensor& z0) { return push(z0, hop); }
+  // `slot`'s decoder, made on first use (one window's hop: the tokens after the seed).
+  static HopDecoder& lazy(std::unique_ptr<HopDecoder>& slot, std::vector<RvqVae>& decoders, const torch::Tensor& z0,
+                          const DenoiserConfig& c) {
+    if (!slot) {
+      c10::InferenceMode im;
+      slot = std::make_unique<HopDecoder>(decoders, z0, c.tokens - c.seed_tokens);
+    }
+    return *slot;
+  }
   std::vector<RvqVae>* models;
   std::vector<DecoderStream> streams;
   int64_t hop;
@@ -101,14 +110,7 @@ struct Fixture {
     }
   }
   std::vector<torch::Tensor> decode(const torch::Tensor& z0) { return decode_parts(decoders, z0); }
-  HopDecoder& hop_decoder() {
-    if (!hop) {
-      c10::InferenceMode im;
-      const auto& c = configs.at("imf");
-      hop = std::make_unique<HopDecoder>(decoders, noise, c.tokens - c.seed_tokens);
-    }
-    return *hop;
-  }
+  HopDecoder& hop_decoder() { return HopDecoder::lazy(hop, decoders, noise, configs.at("imf")); }
   std::map<std::string, DenoiserConfig> configs;
   std::map<std::string, Denoiser> nets;
   std::vector<RvqVae> decoders;
@@ -215,14 +217,7 @@ struct Reduced {
     seed = f.seed.to(dtype);
   }
   torch::Tensor decode(const torch::Tensor& z0) { return decode_parts(decoders, z0).back(); }
-  HopDecoder& hop_decoder() {
-    if (!hop) {
-      c10::InferenceMode im;
-      const auto& c = fixture().configs.at("imf");
-      hop = std::make_unique<HopDecoder>(decoders, noise, c.tokens - c.seed_tokens);
-    }
-    return *hop;
-  }
+  HopDecoder& hop_decoder() { return HopDecoder::lazy(hop, decoders, noise, fixture().configs.at("imf")); }
   torch::ScalarType dtype;
   Denoiser net{nullptr};
   std::vector<RvqVae> decoders;
@@ -471,10 +466,8 @@ int main(int argc, char** argv) {
     setenv("OPENBLAS_CORETYPE", cpu.avx512f && cpu.avx512bw && cpu.avx512dq && cpu.avx512vl ? "SkylakeX" : "Haswell", 1);
     execv("/proc/self/exe", argv);  // returns only on failure: then run as is
   }
-  std::string names;
-  for (const auto& n : sh::feature_names(cpu)) names += " " + n;
-  std::printf("CPU %s, features%s%s\n", sh::machine_summary().value("cpu", std::string("?")).c_str(), names.c_str(),
-              cpu.isa_cap.empty() ? "" : (" (ONEDNN_MAX_CPU_ISA=" + cpu.isa_cap + ")").c_str());
+  const std::string features = sh::describe(cpu);
+  std::printf("CPU %s, features %s\n", sh::machine_summary().value("cpu", std::string("?")).c_str(), features.c_str());
   std::printf("OPENBLAS_CORETYPE=%s\n", std::getenv("OPENBLAS_CORETYPE") ? std::getenv("OPENBLAS_CORETYPE") : "(unset)");
   std::vector<std::string> reduced_precisions;
   for (const auto& p : precision_support(cpu)) {
@@ -520,9 +513,9 @@ int main(int argc, char** argv) {
   const auto base = f.find("one-step window (iMF)");
   double load[3] = {0, 0, 0};
   getloadavg(load, 3);
-  std::printf("\nSummary (paper size, %d torch threads, mean per call; load average %.2f %.2f %.2f on %s;%s):\n",
+  std::printf("\nSummary (paper size, %d torch threads, mean per call; load average %.2f %.2f %.2f on %s; %s):\n",
               torch::get_num_threads(), load[0], load[1], load[2],
-              sh::machine_summary().value("cpu", std::string("?")).c_str(), names.c_str());
+              sh::machine_summary().value("cpu", std::string("?")).c_str(), features.c_str());
   std::printf("  %-28s %11s %15s %4s\n", "", "wall", "CPU all thr.", "NFE");
   for (const auto& [name, fig] : f) {
     if (name.rfind("oneDNN", 0) == 0 || name.rfind("torch::linear", 0) == 0) {

@@ -14,10 +14,8 @@
 namespace sh::bench {
 
 inline void add_machine_context() {
-  std::string names;
-  for (const auto& n : feature_names(cpu_features())) names += (names.empty() ? "" : " ") + n;
   benchmark::AddCustomContext("cpu", machine_summary().value("cpu", std::string("?")));
-  benchmark::AddCustomContext("cpu_features", names.empty() ? "none of AVX2/AVX-512" : names);
+  benchmark::AddCustomContext("cpu_features", describe(cpu_features()));
   for (const char* var : {"ONEDNN_MAX_CPU_ISA", "OPENBLAS_CORETYPE", "OMP_WAIT_POLICY"}) {
     if (const char* v = std::getenv(var)) benchmark::AddCustomContext(var, v);
   }

@@ -24,10 +24,7 @@ int main(int argc, char** argv) {
     std::printf("machine     %s\n", report.doc()["machine"].dump().c_str());
     std::printf("shared data %s\n", shared.empty() ? "absent (tests that need it skip)" : shared.c_str());
     const sh::CpuFeatures& cpu = sh::cpu_features();
-    std::string names;
-    for (const auto& n : sh::feature_names(cpu)) names += (names.empty() ? "" : " ") + n;
-    std::printf("CPU         %s%s\n", names.empty() ? "no AVX2 or AVX-512 features" : names.c_str(),
-                cpu.isa_cap.empty() ? "" : (" (capped by ONEDNN_MAX_CPU_ISA=" + cpu.isa_cap + ")").c_str());
+    std::printf("CPU         %s\n", sh::describe(cpu).c_str());
     nlohmann::json precisions = nlohmann::json::object();
     for (const auto& p : sh::nn::precision_support(cpu)) {
       std::printf("precision   %-5s %-8s %s\n", p.name.c_str(), p.usable ? "usable" : "NOT", p.detail.c_str());

@@ -37,6 +37,29 @@ std::string upper(std::string s) {
   return s;
 }
 
+// Each feature: its field, its /proc/cpuinfo flag, its name in reports, and the oneDNN level
+// bit that lets it be used.
+struct FeatureRow {
+  bool CpuFeatures::*field;
+  const char* flag;
+  const char* name;
+  unsigned level;
+};
+constexpr FeatureRow kFeatures[] = {
+    {&CpuFeatures::avx2, "avx2", "AVX2", kAvx2},
+    {&CpuFeatures::fma, "fma", "FMA", kAvx2},
+    {&CpuFeatures::avx512f, "avx512f", "AVX512F", kAvx512},
+    {&CpuFeatures::avx512bw, "avx512bw", "AVX512BW", kAvx512},
+    {&CpuFeatures::avx512vl, "avx512vl", "AVX512VL", kAvx512},
+    {&CpuFeatures::avx512dq, "avx512dq", "AVX512DQ", kAvx512},
+    {&CpuFeatures::avx512_vnni, "avx512_vnni", "AVX512_VNNI", kAvx512Vnni},
+    {&CpuFeatures::avx512_bf16, "avx512_bf16", "AVX512_BF16", kAvx512Bf16},
+    {&CpuFeatures::avx_vnni, "avx_vnni", "AVX_VNNI", kAvxVnni},
+    {&CpuFeatures::amx_tile, "amx_tile", "AMX_TILE", kAmx},
+    {&CpuFeatures::amx_bf16, "amx_bf16", "AMX_BF16", kAmx},
+    {&CpuFeatures::amx_int8, "amx_int8", "AMX_INT8", kAmx},
+};
+
 }  // namespace
 
 CpuFeatures parse_cpu_flags(const std::string& flags, const std::string& isa_cap) {
@@ -46,19 +69,7 @@ CpuFeatures parse_cpu_flags(const std::string& flags, const std::string& isa_cap
   CpuFeatures f;
   f.isa_cap = upper(isa_cap);
   const unsigned mask = allowed(f.isa_cap);
-  const auto take = [&](const char* name, unsigned feature) { return has.count(name) > 0 && (mask & feature); };
-  f.avx2 = take("avx2", kAvx2);
-  f.fma = take("fma", kAvx2);
-  f.avx_vnni = take("avx_vnni", kAvxVnni);
-  f.avx512f = take("avx512f", kAvx512);
-  f.avx512bw = take("avx512bw", kAvx512);
-  f.avx512vl = take("avx512vl", kAvx512);
-  f.avx512dq = take("avx512dq", kAvx512);
-  f.avx512_vnni = take("avx512_vnni", kAvx512Vnni);
-  f.avx512_bf16 = take("avx512_bf16", kAvx512Bf16);
-  f.amx_tile = take("amx_tile", kAmx);
-  f.amx_bf16 = take("amx_bf16", kAmx);
-  f.amx_int8 = take("amx_int8", kAmx);
+  for (const FeatureRow& r : kFeatures) f.*r.field = has.count(r.flag) > 0 && (mask & r.level);
   return f;
 }
 
@@ -84,15 +95,18 @@ const CpuFeatures& cpu_features() {
 }
 
 std::vector<std::string> feature_names(const CpuFeatures& f) {
-  const std::pair<bool, const char*> all[] = {
-      {f.avx2, "AVX2"},           {f.fma, "FMA"},           {f.avx512f, "AVX512F"},
-      {f.avx512bw, "AVX512BW"},   {f.avx512vl, "AVX512VL"}, {f.avx512dq, "AVX512DQ"},
-      {f.avx512_vnni, "AVX512_VNNI"}, {f.avx512_bf16, "AVX512_BF16"}, {f.avx_vnni, "AVX_VNNI"},
-      {f.amx_tile, "AMX_TILE"},   {f.amx_bf16, "AMX_BF16"}, {f.amx_int8, "AMX_INT8"}};
   std::vector<std::string> out;
-  for (const auto& [on, name] : all)
-    if (on) out.emplace_back(name);
+  for (const FeatureRow& r : kFeatures)
+    if (f.*r.field) out.emplace_back(r.name);
   return out;
+}
+
+std::string describe(const CpuFeatures& f) {
+  std::string s;
+  for (const auto& n : feature_names(f)) s += (s.empty() ? "" : " ") + n;
+  if (s.empty()) s = "none of the AVX2/AVX-512 features";
+  if (!f.isa_cap.empty()) s += " (capped by ONEDNN_MAX_CPU_ISA=" + f.isa_cap + ")";
+  return s;
 }
 
 }  // namespace sh

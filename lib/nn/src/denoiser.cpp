@@ -1,6 +1,5 @@
 #include "sh/nn/denoiser.h"
 
-
 #include <cmath>
 #include <stdexcept>
 #include <string>

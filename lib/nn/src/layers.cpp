@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "sh/core/cpu.h"
+#include "sh/nn/precision.h"
 
 namespace sh::nn {
 namespace {
@@ -21,9 +22,7 @@ c10::OperatorHandle op(const char* name) { return c10::Dispatcher::singleton().f
 }  // namespace
 
 void Int8Product::pack(const torch::Tensor& weight, const torch::Tensor& bias) {
-  const auto engines = at::globalContext().supportedQEngines();
-  if (std::find(engines.begin(), engines.end(), at::QEngine::ONEDNN) == engines.end())
-    throw std::runtime_error("int8: this libtorch has no oneDNN quantized engine");
+  if (!has_onednn_int8()) throw std::runtime_error("int8: this libtorch has no oneDNN quantized engine");
   c10::InferenceMode off(false);
   torch::NoGradGuard no_grad;
   const torch::Tensor w = weight.detach().to(torch::kFloat).contiguous();
@@ -56,15 +55,12 @@ torch::Tensor Int8Product::apply(const torch::Tensor& x) const {
 }
 
 torch::Tensor LinearImpl::forward(const torch::Tensor& x) {
-  if (int8_applies(int8, x)) {
-    auto sizes = x.sizes().vec();
-    sizes.back() = weight.size(0);
-    return int8.apply(x.reshape({-1, x.size(-1)})).view(sizes);
-  }
-  if (x.dim() <= 2 || !bias.defined()) return torch::nn::LinearImpl::forward(x);
+  const bool in_int8 = int8_applies(int8, x);
+  if (!in_int8 && (x.dim() <= 2 || !bias.defined())) return torch::nn::LinearImpl::forward(x);
   auto sizes = x.sizes().vec();
   sizes.back() = weight.size(0);
-  return torch::addmm(bias, x.reshape({-1, x.size(-1)}), weight.t()).view(sizes);
+  const torch::Tensor x2 = x.reshape({-1, x.size(-1)});
+  return (in_int8 ? int8.apply(x2) : torch::addmm(bias, x2, weight.t())).view(sizes);
 }
 
 namespace {
@@ -77,15 +73,21 @@ bool onednn_applies(const torch::nn::detail::ConvNdOptions<1>& o, const torch::T
          c10::holds_alternative<torch::enumtype::kZeros>(o.padding_mode());
 }
 
+// The explicit padding of a convolution that forward_padded can run (stride 1, one group, zero
+// padding given as a size), or null.
+const torch::ExpandingArray<1>* same_form_padding(const torch::nn::detail::ConvNdOptions<1>& o) {
+  const auto* padding = c10::get_if<torch::ExpandingArray<1>>(&o.padding());
+  const bool same_form =
+      o.stride()->at(0) == 1 && o.groups() == 1 && c10::holds_alternative<torch::enumtype::kZeros>(o.padding_mode());
+  return same_form ? padding : nullptr;
+}
+
 }  // namespace
 
 torch::Tensor Conv1dImpl::forward(const torch::Tensor& x) {
+  if (const auto* p = same_form_padding(options)) return forward_padded(x, (**p)[0]);
   const auto* padding = c10::get_if<torch::ExpandingArray<1>>(&options.padding());
-  if (!padding) return torch::nn::Conv1dImpl::forward(x);
-  if (options.stride()->at(0) == 1 && options.groups() == 1 &&
-      c10::holds_alternative<torch::enumtype::kZeros>(options.padding_mode()))
-    return forward_padded(x, (**padding)[0]);
-  if (!onednn_applies(options, x)) return torch::nn::Conv1dImpl::forward(x);
+  if (!padding || !onednn_applies(options, x)) return torch::nn::Conv1dImpl::forward(x);
   c10::optional<torch::Tensor> b;  // strided (the encoders' downsampling): oneDNN, never int8
   if (bias.defined()) b = bias;
   return at::mkldnn_convolution(x.contiguous(), weight, b, *padding, *options.stride(), *options.dilation(),
@@ -117,10 +119,7 @@ void quantize_int8(torch::nn::Module& root) {
     if (auto* l = dynamic_cast<LinearImpl*>(m.get())) {
       l->int8.pack(l->weight, l->bias);
     } else if (auto* c = dynamic_cast<Conv1dImpl*>(m.get())) {
-      const auto& o = c->options;
-      if (o.stride()->at(0) != 1 || o.groups() != 1 || !c10::get_if<torch::ExpandingArray<1>>(&o.padding()) ||
-          !c10::holds_alternative<torch::enumtype::kZeros>(o.padding_mode()))
-        continue;
+      if (!same_form_padding(c->options)) continue;  // the strided ones stay float
       const torch::Tensor& w = c->weight;  // (out, C, k) -> (out, k C)
       c->int8.pack(w.permute({0, 2, 1}).reshape({w.size(0), -1}), c->bias);
     }

@@ -15,12 +15,22 @@ std::string join(const std::vector<std::string>& v, const char* sep) {
   return s;
 }
 
+// The entry of `all` named `precision`, or sh::Error naming the known ones.
+const PrecisionSupport& require_known_precision(const std::string& precision, const std::vector<PrecisionSupport>& all) {
+  std::vector<std::string> names;
+  for (const auto& p : all) {
+    if (p.name == precision) return p;
+    names.push_back(p.name);
+  }
+  throw Error("--precision", "unknown precision '" + precision + "' (" + join(names, ", ") + ")");
+}
+
+}  // namespace
+
 bool has_onednn_int8() {
   const auto engines = at::globalContext().supportedQEngines();
   return std::find(engines.begin(), engines.end(), at::QEngine::ONEDNN) != engines.end();
 }
-
-}  // namespace
 
 std::vector<PrecisionSupport> precision_support(const CpuFeatures& cpu) {
   std::vector<PrecisionSupport> out;
@@ -57,24 +67,17 @@ void require_precision(const std::string& precision, const std::string& device, 
   if (precision == "int8")
     throw Error("--precision", "int8 runs on the CPU only (libtorch's oneDNN engine), not on '" + device +
                                    "': use fp32 or bf16 there");
-  if (precision != "fp32" && precision != "bf16")
-    throw Error("--precision", "unknown precision '" + precision + "' (fp32, bf16, int8)");
+  require_known_precision(precision, precision_support(cpu));
 }
 
 void require_precision(const std::string& precision, const CpuFeatures& cpu) {
   const std::vector<PrecisionSupport> all = precision_support(cpu);
-  std::vector<std::string> usable, names;
-  for (const auto& p : all) {
-    names.push_back(p.name);
+  const PrecisionSupport& it = require_known_precision(precision, all);
+  if (it.usable) return;
+  std::vector<std::string> usable;
+  for (const auto& p : all)
     if (p.usable) usable.push_back(p.name);
-  }
-  const auto it = std::find_if(all.begin(), all.end(), [&](const PrecisionSupport& p) { return p.name == precision; });
-  if (it == all.end()) throw Error("--precision", "unknown precision '" + precision + "' (" + join(names, ", ") + ")");
-  if (it->usable) return;
-  const std::vector<std::string> present = feature_names(cpu);
-  throw Error("--precision", precision + " cannot run here: it " + it->detail + "; the CPU has " +
-                                 (present.empty() ? std::string("none of the AVX2/AVX-512 features") : join(present, " ")) +
-                                 (cpu.isa_cap.empty() ? "" : " (capped by ONEDNN_MAX_CPU_ISA=" + cpu.isa_cap + ")") +
+  throw Error("--precision", precision + " cannot run here: it " + it.detail + "; the CPU has " + describe(cpu) +
                                  ". Use --precision " + join(usable, " or ") +
                                  " (socialhumanoid doctor lists what this machine supports)");
 }

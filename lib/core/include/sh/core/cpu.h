@@ -29,4 +29,8 @@ CpuFeatures parse_cpu_flags(const std::string& flags, const std::string& isa_cap
 // Names of the present features, in the order of the struct (AVX2, FMA, AVX512F, ...).
 std::vector<std::string> feature_names(const CpuFeatures& f);
 
+// The features in one line for people: "AVX2 FMA (capped by ONEDNN_MAX_CPU_ISA=AVX2)", or
+// "none of the AVX2/AVX-512 features".
+std::string describe(const CpuFeatures& f);
+
 }  // namespace sh

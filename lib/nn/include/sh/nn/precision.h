@@ -22,6 +22,9 @@ struct PrecisionSupport {
   std::string detail;  // which kernels run it here, or which features are missing
 };
 
+// Whether this libtorch has the oneDNN quantized engine that int8 runs on.
+bool has_onednn_int8();
+
 // Every precision, in the order above, for a CPU with these features.
 std::vector<PrecisionSupport> precision_support(const CpuFeatures& cpu = cpu_features());
 
