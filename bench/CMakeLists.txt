@@ -35,3 +35,11 @@ if(TARGET sh_render AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/render_bench.cpp")
   target_link_libraries(bench_render PRIVATE sh::render sh_bench_main)
   set_target_properties(bench_render PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bench")
 endif()
+
+# Marker cleaning and SMPL-X fitting: one executable from every mocap_*_bench.cpp.
+file(GLOB _mocap_bench CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/mocap_*_bench.cpp")
+if(TARGET sh_mocap AND _mocap_bench)
+  add_executable(bench_mocap ${_mocap_bench})
+  target_link_libraries(bench_mocap PRIVATE sh::mocap sh::datasets sh::body sh_bench_main)
+  set_target_properties(bench_mocap PROPERTIES RUNTIME_OUTPUT_DIRECTORY "${CMAKE_BINARY_DIR}/bench")
+endif()

@@ -1,5 +1,6 @@
 // Forward kinematics and linear blend skinning (body-data-mocap.md 1.4).
 //
+// Every path here runs kinematics.h's pose_joint_frames, the code that fitting differentiates.
 // The skeleton path (forward_kinematics, joint_positions) never touches the mesh: shaped
 // joints come from rest_joints + joint_shapedirs * betas, which is J_regressor * v_shaped
 // without forming v_shaped. joint_positions runs a clip with fixed-size scratch on the
@@ -9,36 +10,18 @@
 #include <stdexcept>
 #include <string>
 
-#include "sh/motion/rotation.h"
+#include "sh/body/kinematics.h"
 
 namespace sh::body {
 namespace {
 
 constexpr int kJ = motion::kNumJoints;
-constexpr int kLeftHandBegin = 25;   // left_index1
-constexpr int kRightHandBegin = 40;  // right_index1
-constexpr int kHandJoints = 15;
 
 void require_pose(const Eigen::VectorXd& pose) {
   if (pose.size() != motion::kPoseDims) {
     throw std::invalid_argument("body pose: expected " + std::to_string(motion::kPoseDims) +
                                 " axis-angle values, got " + std::to_string(pose.size()));
   }
-}
-
-// Axis-angle of joint j as the model applies it: the mean hand is added to the finger joints
-// unless the model was loaded with flat_hand_mean (the reference layer's pose_mean).
-template <typename PoseRow>
-Eigen::Vector3d joint_axis_angle(const BodyModel& model, const PoseRow& pose, int j) {
-  Eigen::Vector3d aa(pose[3 * j], pose[3 * j + 1], pose[3 * j + 2]);
-  if (!model.flat_hand_mean) {
-    if (j >= kLeftHandBegin && j < kLeftHandBegin + kHandJoints) {
-      aa += model.hands_mean_left.segment<3>(3 * (j - kLeftHandBegin));
-    } else if (j >= kRightHandBegin && j < kRightHandBegin + kHandJoints) {
-      aa += model.hands_mean_right.segment<3>(3 * (j - kRightHandBegin));
-    }
-  }
-  return aa;
 }
 
 // Shaped rest joints, written into `out` (55 x 3); betas beyond the model's are ignored.
@@ -52,35 +35,36 @@ void shaped_joints_into(const BodyModel& model, const Eigen::VectorXd& betas, Ro
   }
 }
 
-// FK over given shaped joints J (55 x 3). Fills global, global_rot and joints.
-//
-// Each joint carries its rest-removed transform A_i = G_i [I | -J_i] = [Rg_i | a_i], and the
-// posed joint is computed as Rg_parent J_i + a_parent. This is G_parent [R_i | J_i - J_parent]
-// rearranged, with one property worth having: in the rest pose a_i is exactly 0 and every
-// joint comes back bit for bit, not to rounding. `local` returns the local rotations (the
-// pose feature of the blend shapes needs them), `a` the translations of A_i (skinning).
+// FK over given shaped joints J (55 x 3), through kinematics.h's one code path. Fills global,
+// global_rot and joints; `local` gets the local rotations (the pose feature of the blend
+// shapes needs them), `a` the translations of the rest-removed transforms (skinning).
 struct FkScratch {
   std::array<Eigen::Matrix3d, kJ> local;
   std::array<Eigen::Vector3d, kJ> a;
 };
 
+Eigen::Matrix3d matrix_from_row_major(const double* m) {
+  Eigen::Matrix3d R;
+  R << m[0], m[1], m[2], m[3], m[4], m[5], m[6], m[7], m[8];
+  return R;
+}
+
 void fk_from_joints(const BodyModel& model, const RowMatrixXd& J, const Eigen::VectorXd& pose,
                     const Eigen::Vector3d& trans, BodyState* state, FkScratch* s) {
+  double rot[9 * kJ], pos[3 * kJ], local[9 * kJ];
+  pose_joint_frames(model, J.data(), pose.data(), kJ, rot, pos, local);
   state->joints.resize(kJ, 3);
   for (int j = 0; j < kJ; ++j) {
-    const Eigen::Matrix3d R = motion::axis_angle_to_matrix(joint_axis_angle(model, pose, j));
-    s->local[j] = R;
-    const Eigen::Vector3d Jj = J.row(j).transpose();
-    const int p = model.parents[j];
-    const Eigen::Matrix3d Rg = p < 0 ? R : Eigen::Matrix3d(state->global_rot[p] * R);
-    const Eigen::Vector3d pos = p < 0 ? Jj : Eigen::Vector3d(state->global_rot[p] * Jj + s->a[p]);
-    s->a[j] = pos - Rg * Jj;
+    const Eigen::Matrix3d Rg = matrix_from_row_major(rot + 9 * j);
+    const Eigen::Vector3d x(pos[3 * j], pos[3 * j + 1], pos[3 * j + 2]);
+    s->local[j] = matrix_from_row_major(local + 9 * j);
+    s->a[j] = x - Rg * J.row(j).transpose();
     state->global_rot[j] = Rg;
     Eigen::Isometry3d& G = state->global[j];
     G.setIdentity();
     G.linear() = Rg;
-    G.translation() = pos;
-    for (int c = 0; c < 3; ++c) state->joints(j, c) = pos(c) + trans(c);
+    G.translation() = x;
+    for (int c = 0; c < 3; ++c) state->joints(j, c) = x(c) + trans(c);
   }
 }
 
@@ -191,24 +175,16 @@ RowMatrixXd joint_positions(const BodyModel& model, const Eigen::VectorXd& betas
                                 std::to_string(trans.cols()));
   }
   const RowMatrixXd J = shaped_joints(model, betas);  // once for the clip
-  std::array<Eigen::Vector3d, kJ> rest;
-  for (int j = 0; j < kJ; ++j) rest[j] = J.row(j).transpose();
 
-  // The same recursion as fk_from_joints, on stack arrays: no allocation per frame.
+  // kinematics.h's recursion on stack arrays: no allocation per frame.
   RowMatrixXd out(T, motion::kPoseDims);
-  std::array<Eigen::Matrix3d, kJ> rot;
-  std::array<Eigen::Vector3d, kJ> a;
+  double rot[9 * kJ], pos[3 * kJ];
   for (Eigen::Index t = 0; t < T; ++t) {
-    const double* pose = poses.row(t).data();
+    pose_joint_frames(model, J.data(), poses.row(t).data(), kJ, rot, pos);
     const Eigen::Vector3d tr =
         trans.size() != 0 ? Eigen::Vector3d(trans.row(t).transpose()) : Eigen::Vector3d::Zero();
     for (int j = 0; j < kJ; ++j) {
-      const Eigen::Matrix3d R = motion::axis_angle_to_matrix(joint_axis_angle(model, pose, j));
-      const int p = model.parents[j];
-      rot[j] = p < 0 ? R : Eigen::Matrix3d(rot[p] * R);
-      const Eigen::Vector3d pos = p < 0 ? rest[j] : Eigen::Vector3d(rot[p] * rest[j] + a[p]);
-      a[j] = pos - rot[j] * rest[j];
-      for (int c = 0; c < 3; ++c) out(t, 3 * j + c) = pos(c) + tr(c);
+      for (int c = 0; c < 3; ++c) out(t, 3 * j + c) = pos[3 * j + c] + tr(c);
     }
   }
   return out;
