@@ -13,13 +13,13 @@ TEST(Beat2Names, EmotionAtEveryBoundary) {
       {0, "unknown"},     {1, "neutral"},    {64, "neutral"},    {65, "happiness"}, {72, "happiness"},
       {73, "anger"},      {80, "anger"},     {81, "sadness"},    {86, "sadness"},   {87, "contempt"},
       {94, "contempt"},   {95, "surprise"},  {102, "surprise"},  {103, "fear"},     {110, "fear"},
-      {111, "disgust"},   {118, "disgust"},  {119, "unknown"},   {-5, "unknown"},
+      {111, "disgust"},   {118, "disgust"},  {119, "enthusiasm"}, {126, "enthusiasm"}, {127, "unknown"}, {-5, "unknown"},
   };
   for (const Case& c : cases) {
     EXPECT_STREQ(motion::emotion_name(emotion_from_sentence(c.sentence)), c.emotion) << "sentence " << c.sentence;
   }
   EXPECT_EQ(emotion_from_sentence(0), motion::kUnknownEmotion);
-  EXPECT_EQ(emotion_from_sentence(119), motion::kUnknownEmotion);
+  EXPECT_EQ(emotion_from_sentence(127), motion::kUnknownEmotion);
 }
 
 TEST(Beat2Names, SpeechNameGivesAllFieldsAndEmotionFromSentence) {
@@ -47,9 +47,11 @@ TEST(Beat2Names, EveryBoundaryThroughTheName) {
     ASSERT_TRUE(n) << stem;
     EXPECT_STREQ(motion::emotion_name(n->emotion), want[i]) << stem;
   }
-  // Outside 1-118 a speech name still parses, but has no emotion.
+  // Outside 1-126 a speech name still parses, but has no emotion; 119-126 is AffectMoCap's
+  // enthusiasm (our extension past BEAT2's last sentence).
   EXPECT_EQ(parse_beat2_name("2_scott_0_0_0")->emotion, motion::kUnknownEmotion);
-  EXPECT_EQ(parse_beat2_name("2_scott_0_119_119")->emotion, motion::kUnknownEmotion);
+  EXPECT_STREQ(motion::emotion_name(parse_beat2_name("1_actor_0_119_119")->emotion), "enthusiasm");
+  EXPECT_EQ(parse_beat2_name("2_scott_0_127_127")->emotion, motion::kUnknownEmotion);
 }
 
 TEST(Beat2Names, ConversationIsNeutralWhateverTheSentence) {

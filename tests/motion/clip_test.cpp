@@ -17,6 +17,9 @@ TEST(MotionClip, EmotionNamesInBeat2Order) {
   }
   EXPECT_EQ(emotion_from_name("Anger"), 2);
   EXPECT_EQ(emotion_from_name("DISGUST"), 7);
+  // AffectMoCap's label that BEAT2 lacks, after BEAT2's eight.
+  EXPECT_EQ(std::string(emotion_name(8)), "enthusiasm");
+  EXPECT_EQ(emotion_from_name("Enthusiasm"), 8);
 }
 
 TEST(MotionClip, UnknownEmotions) {
@@ -25,7 +28,7 @@ TEST(MotionClip, UnknownEmotions) {
   EXPECT_EQ(emotion_from_name("neutra"), kUnknownEmotion);
   EXPECT_EQ(emotion_from_name("neutrals"), kUnknownEmotion);
   EXPECT_EQ(std::string(emotion_name(kUnknownEmotion)), "unknown");
-  EXPECT_EQ(std::string(emotion_name(8)), "unknown");
+  EXPECT_EQ(std::string(emotion_name(9)), "unknown");
 }
 
 TEST(MotionClip, FramesAndDuration) {

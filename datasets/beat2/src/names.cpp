@@ -4,12 +4,14 @@
 #include <vector>
 
 #include "sh/datasets/beat2.h"
+#include "sh/motion/emotions.h"
 
 namespace sh::datasets {
 namespace {
 
-// The BEAT readme's sentence ranges; entry e covers sentences up to kLastSentence[e].
-constexpr int kLastSentence[motion::kNumEmotions] = {64, 72, 80, 86, 94, 102, 110, 118};
+// The BEAT readme's sentence ranges; entry e covers sentences up to kLastSentence[e]. The
+// ninth, 119-126, is ours: AffectMoCap's enthusiasm (emotions.h), past BEAT2's last sentence.
+constexpr int kLastSentence[motion::kNumEmotionLabels] = {64, 72, 80, 86, 94, 102, 110, 118, 126};
 
 // A non-negative decimal integer of at most 9 digits (so it fits an int); -1 otherwise.
 int parse_count(const std::string& s) {
@@ -38,7 +40,7 @@ std::vector<std::string> split_underscores(const std::string& s) {
 
 int emotion_from_sentence(int sentence_id) {
   if (sentence_id < 1) return motion::kUnknownEmotion;
-  for (int e = 0; e < motion::kNumEmotions; ++e) {
+  for (int e = 0; e < motion::kNumEmotionLabels; ++e) {
     if (sentence_id <= kLastSentence[e]) return e;
   }
   return motion::kUnknownEmotion;

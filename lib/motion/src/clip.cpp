@@ -1,6 +1,7 @@
 // Emotion labels in BEAT2 order (generator-and-benchmark.md 2: sentence-id ranges map to
-// these indices 0..7).
+// these indices 0..7), then AffectMoCap's enthusiasm (emotions.h).
 #include "sh/motion/clip.h"
+#include "sh/motion/emotions.h"
 
 #include <array>
 #include <cctype>
@@ -8,8 +9,8 @@
 namespace sh::motion {
 namespace {
 
-constexpr std::array<const char*, kNumEmotions> kEmotionNames = {
-    "neutral", "happiness", "anger", "sadness", "contempt", "surprise", "fear", "disgust"};
+constexpr std::array<const char*, kNumEmotionLabels> kEmotionNames = {
+    "neutral", "happiness", "anger", "sadness", "contempt", "surprise", "fear", "disgust", "enthusiasm"};
 
 bool equal_ignoring_case(const std::string& a, const char* b) {
   size_t i = 0;
@@ -25,12 +26,12 @@ bool equal_ignoring_case(const std::string& a, const char* b) {
 }  // namespace
 
 const char* emotion_name(int emotion) {
-  if (emotion < 0 || emotion >= kNumEmotions) return "unknown";
+  if (emotion < 0 || emotion >= kNumEmotionLabels) return "unknown";
   return kEmotionNames[emotion];
 }
 
 int emotion_from_name(const std::string& name) {
-  for (int e = 0; e < kNumEmotions; ++e) {
+  for (int e = 0; e < kNumEmotionLabels; ++e) {
     if (equal_ignoring_case(name, kEmotionNames[e])) return e;
   }
   return kUnknownEmotion;

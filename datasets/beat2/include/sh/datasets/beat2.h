@@ -30,7 +30,8 @@ struct Beat2Name {
 };
 
 // 1-64 neutral, 65-72 happiness, 73-80 anger, 81-86 sadness, 87-94 contempt, 95-102 surprise,
-// 103-110 fear, 111-118 disgust; -1 outside 1-118.
+// 103-110 fear, 111-118 disgust; then ours, 119-126 enthusiasm (AffectMoCap, motion/emotions.h);
+// -1 outside 1-126.
 int emotion_from_sentence(int sentence_id);
 // nullopt if the stem is not of the form S_name_T_a_b.
 std::optional<Beat2Name> parse_beat2_name(const std::string& stem);

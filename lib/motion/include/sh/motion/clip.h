@@ -12,8 +12,9 @@ namespace sh::motion {
 // Emotion labels in BEAT2 order; kUnknownEmotion where a clip has none.
 inline constexpr int kNumEmotions = 8;
 inline constexpr int kUnknownEmotion = -1;
-// "neutral", "happiness", "anger", "sadness", "contempt", "surprise", "fear", "disgust";
-// emotion_name gives "unknown" outside 0..7, emotion_from_name ignores case.
+// "neutral", "happiness", "anger", "sadness", "contempt", "surprise", "fear", "disgust", then
+// AffectMoCap's "enthusiasm" (8, emotions.h); emotion_name gives "unknown" outside 0..8,
+// emotion_from_name ignores case.
 const char* emotion_name(int emotion);
 int emotion_from_name(const std::string& name);  // -1 if unknown
 
