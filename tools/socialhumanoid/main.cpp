@@ -23,6 +23,7 @@ const std::map<std::string, std::string>& job_summaries() {
   static const std::map<std::string, std::string> summaries = {
       {"data", "datasets: data check DIR (validate a BEAT2 or flat folder), data synth (the synthetic corpus)"},
       {"eval", "the BEAT2 evaluation: BC, Diversity, emotion match of prediction folders (Table II)"},
+      {"mocap", "marker captures to SMPL-X: mocap inspect|clean|fit|import (C3D, Motive CSV, BVH, AMASS)"},
       {"retarget", "SMPL-X motion to Unitree G1 references (GMR-style IK, 50 Hz)"},
       {"render", "videos and frames of human and robot (OSMesa, H.264 + speech), BVH/GLB/CSV export, plots"},
       {"sim", "run G1 references in MuJoCo with the whole-body controller"},
