@@ -145,7 +145,7 @@ std::string param(int group_id, const std::string& name, int type, const std::ve
 struct HandBuilt {
   int header_points = 3, header_analog = 4, data_block_word = 0, analog_word10 = 2, processor = 84, blocks = 2;
   float point_rate = 50;
-  std::string units = "cm";
+  std::string units = "CM";  // read back as "cm"
   bool with_used = true;
   int used = 3;
   int header_last = 11;

@@ -8,6 +8,7 @@
 #include <limits>
 #include <map>
 #include <optional>
+#include <tuple>
 
 #include "sh/core/error.h"
 #include "sh/core/files.h"
@@ -264,11 +265,12 @@ class Parameters {
   std::map<std::string, Parameter> params_;
 };
 
-double metres_per_unit(const std::string& units, const FileView& file) {
+// "mm", "cm" or "m" (any case; empty = mm) as the canonical name and metres per unit.
+std::pair<std::string, double> point_units(const std::string& units, const FileView& file) {
   const std::string u = upper(units);
-  if (u.empty() || u == "MM") return 0.001;
-  if (u == "CM") return 0.01;
-  if (u == "M") return 1.0;
+  if (u.empty() || u == "MM") return {"mm", 0.001};
+  if (u == "CM") return {"cm", 0.01};
+  if (u == "M") return {"m", 1.0};
   file.fail("POINT:UNITS '" + shown(units) + "' is not mm, cm or m");
 }
 
@@ -396,8 +398,6 @@ C3dFile read_c3d(const std::filesystem::path& path, const C3dOptions& options) {
              std::to_string(start) + " need " + std::to_string(static_cast<uint64_t>(frames) * frame_bytes) + " bytes, the file holds " +
              std::to_string(available));
     }
-  } else if (frame_bytes == 0) {
-    frames = std::min<int64_t>(frames, 0x7FFFFFFF);
   }
   const Eigen::Index num_frames = static_cast<Eigen::Index>(frames);
 
@@ -406,8 +406,9 @@ C3dFile read_c3d(const std::filesystem::path& path, const C3dOptions& options) {
   pts.rate_hz = rate;
   pts.first_frame = h.first_frame;
   const std::vector<std::string> units = params.string_series("POINT:UNITS");
+  double to_metres = 0.001;
   pts.source_units = units.empty() || units[0].empty() ? "mm" : units[0];
-  const double to_metres = num_points > 0 ? metres_per_unit(pts.source_units, f) : 1.0;
+  if (num_points > 0) std::tie(pts.source_units, to_metres) = point_units(pts.source_units, f);
   pts.up_axis = 'z';
   const std::vector<std::string> y_screen = params.string_series("POINT:Y_SCREEN");
   for (char c : y_screen.empty() ? std::string() : y_screen[0]) {  // "+Z", "-Y", ...

@@ -192,7 +192,8 @@ void write_c3d(const std::filesystem::path& path, const MarkerTrajectories& poin
   }
   if (num_markers > 32767) throw Error(where, "a C3D file holds at most 32767 points");
   if (!std::isfinite(points.rate_hz) || points.rate_hz <= 0) throw Error(where, "the frame rate must be a positive number");
-  const std::string units = points.source_units.empty() ? "mm" : points.source_units;
+  std::string units = points.source_units.empty() ? "mm" : points.source_units;
+  for (char& c : units) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   const double units_per_metre = 1.0 / metres_per_unit(units, where);
   if (!std::isfinite(options.int_scale) || options.int_scale < 0) throw Error(where, "int_scale must be >= 0 (0 = automatic)");
 
@@ -204,9 +205,10 @@ void write_c3d(const std::filesystem::path& path, const MarkerTrajectories& poin
   }
   // Rounded to float first: the file stores a float, and quantising with the stored value keeps
   // every coordinate within half a step of what the reader reconstructs.
-  const double scale = static_cast<float>(options.int_scale > 0 ? options.int_scale : largest > 0 ? largest / 32000.0 : 1.0);
-  if (scale <= 0) throw Error(where, "int_scale " + std::to_string(options.int_scale) + " is too small for a float");
-  if (!options.float_storage && largest / scale > 32767.0) {
+  double scale = static_cast<float>(options.int_scale > 0 ? options.int_scale : largest > 0 ? largest / 32000.0 : 1.0);
+  if (scale < 1e-30 && options.float_storage && options.int_scale == 0) scale = 1.0;  // tiny data; the scale is unused
+  if (scale < 1e-30) throw Error(where, "int_scale " + std::to_string(options.int_scale) + " is too small for a float");
+  if (!options.float_storage && std::lround(largest / scale) > 32767) {
     throw Error(where, "int_scale " + std::to_string(scale) + " cannot hold coordinate " + std::to_string(largest) + " " + units + " in int16");
   }
 

@@ -186,6 +186,8 @@ MotiveCsv read_motive_csv(const std::filesystem::path& path) {
     return lines[next];
   };
   auto labelled_row = [&](const std::string& label, bool optional) -> const Line* {
+    while (next < lines.size() && lines[next].blank()) ++next;
+    if (optional && next == lines.size()) return nullptr;  // the next required row reports the end
     const Line& row = next_row("'" + label + "'");
     if (row.cells.size() >= 2 && row.cells[0].empty() && lower(row.cells[1]) == lower(label)) {
       ++next;

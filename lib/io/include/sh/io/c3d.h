@@ -66,11 +66,12 @@ struct C3dWriteOptions {
 
 // Writes points (NaN -> gap with residual -1, valid points residual 0) and, when given and not
 // empty, analog channels at an integer multiple of the point rate (int16 storage picks a scale
-// per channel). Units follow points.source_units; Y_SCREEN follows up_axis. Atomic.
+// per channel). Units follow points.source_units; Y_SCREEN follows up_axis. Atomic. In int16
+// storage a valid point that rounds to (0, 0, 0) reads back as a gap (all-zero = no point).
 void write_c3d(const std::filesystem::path& path, const MarkerTrajectories& points,
                const C3dWriteOptions& options = {}, const AnalogChannels* analog = nullptr);
 
-// The DEC float coding, shared by the reader and writer and tested on its own. VAX F: the
+// The DEC float coding (the reader decodes, the writer encodes), open to tests. VAX F: the
 // first 16-bit word (little-endian) holds sign, 8-bit exponent (bias 128) and the top 7
 // fraction bits, the second word the low 16; value = 0.1fff... (binary) x 2^(exponent - 128).
 namespace c3d_detail {
