@@ -701,12 +701,13 @@ void clean_real_file_without_segments(const std::filesystem::path& path) {
   const io::MarkerTrajectories raw = x;
   const std::vector<int> unknown(static_cast<size_t>(x.num_markers()), -1);
   const CleanReport r = clean_markers(&x, unknown);
-  std::printf("%s: %d markers, %d frames at %.0f Hz; missing %d -> %d samples, %d gaps (%d spline, "
-              "%d left); jitter %.2f -> %.2f mm\n",
-              path.filename().c_str(), x.num_markers(), x.num_frames(), x.rate_hz,
-              r.totals.samples_missing_before, r.totals.samples_missing_after, r.totals.gaps_found,
-              r.totals.gaps_spline, r.totals.gaps_left, r.totals.jitter_before_mm,
-              r.totals.jitter_after_mm);
+  std::printf(
+      "%s: %d markers, %d frames at %.0f Hz; missing %d -> %d samples, %d gaps (%d spline, "
+      "%d left); jitter %.2f -> %.2f mm\n",
+      path.filename().c_str(), x.num_markers(), x.num_frames(), x.rate_hz,
+      r.totals.samples_missing_before, r.totals.samples_missing_after, r.totals.gaps_found,
+      r.totals.gaps_spline, r.totals.gaps_left, r.totals.jitter_before_mm,
+      r.totals.jitter_after_mm);
   EXPECT_EQ(r.totals.swap_events, 0) << "nothing to check without segments";
   EXPECT_EQ(r.totals.gaps_found, static_cast<int>(find_gaps(raw).size()));
   EXPECT_EQ(r.totals.gaps_found, r.totals.gaps_spline + r.totals.gaps_left);

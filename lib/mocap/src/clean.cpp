@@ -187,7 +187,8 @@ CleanReport clean_markers(io::MarkerTrajectories* trajectories, const std::vecto
   const motion::RowMatrixXd& p = trajectories->positions;
   for (Eigen::Index t = 0; t < p.rows(); ++t) {
     for (int m = 0; m < markers; ++m) {
-      const int nan = std::isnan(p(t, 3 * m)) + std::isnan(p(t, 3 * m + 1)) + std::isnan(p(t, 3 * m + 2));
+      const int nan =
+          std::isnan(p(t, 3 * m)) + std::isnan(p(t, 3 * m + 1)) + std::isnan(p(t, 3 * m + 2));
       const bool finite = std::isfinite(p(t, 3 * m)) && std::isfinite(p(t, 3 * m + 1)) &&
                           std::isfinite(p(t, 3 * m + 2));
       if (nan != 3 && !finite) {

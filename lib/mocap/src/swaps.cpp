@@ -312,21 +312,47 @@ SwapReport repair_swaps(io::MarkerTrajectories* trajectories, const std::vector<
       runs.push_back(run);
     }
   }
-  // A marker in two overlapping runs (with different partners): the longer run wins.
-  std::sort(runs.begin(), runs.end(), [](const Run& x, const Run& y) {
-    const int lx = x.last - x.first, ly = y.last - y.first;
-    return lx != ly ? lx > ly : x.first < y.first;
-  });
-  std::vector<uint8_t> claimed(static_cast<size_t>(frames) * markers);
-  auto claim = [&](int t, int m) -> uint8_t& {
-    return claimed[static_cast<size_t>(t) * markers + m];
+  // Runs that explain the same bad distances compete: with two markers on each of two
+  // segments, exchanging either pair mends the same distances (the thigh markers or their
+  // knee mates), and the frames alone cannot tell which. The labels that truly switched jump
+  // where the run starts and ends; the others move as the body does. So the run with the larger
+  // jumps at its ends goes first, and a run is dropped where it overlaps one already taken that
+  // involves the same segments (or the same markers, for markers of no known segment).
+  auto step = [&](int t, int m) {
+    if (t <= 0 || t >= frames) return 0.0;
+    const double* x0 = checker.at(t - 1, m);
+    const double* x1 = checker.at(t, m);
+    return x0 && x1 ? distance(x0, x1) : 0.0;
   };
-  for (const Run& run : runs) {
+  std::vector<double> jump_score(runs.size());
+  for (size_t r = 0; r < runs.size(); ++r) {
+    const Run& run = runs[r];
+    jump_score[r] = step(run.first, run.a) + step(run.first, run.b) + step(run.last + 1, run.a) +
+                    step(run.last + 1, run.b);
+  }
+  std::vector<size_t> order(runs.size());
+  for (size_t r = 0; r < order.size(); ++r) order[r] = r;
+  std::sort(order.begin(), order.end(), [&](size_t x, size_t y) {
+    if (jump_score[x] != jump_score[y]) return jump_score[x] > jump_score[y];
+    const int lx = runs[x].last - runs[x].first, ly = runs[y].last - runs[y].first;
+    return lx != ly ? lx > ly : runs[x].first < runs[y].first;
+  });
+  // Claims per frame and "owner": a marker's segment, or the marker itself (as -1 - m) when it
+  // has none.
+  auto owner = [&](int m) { return segment[static_cast<size_t>(m)] >= 0 ? segment[static_cast<size_t>(m)] : -1 - m; };
+  std::vector<std::vector<int>> claimed(static_cast<size_t>(frames));
+  auto taken_by = [&](int t, int m) {
+    const auto& c = claimed[static_cast<size_t>(t)];
+    return std::find(c.begin(), c.end(), owner(m)) != c.end();
+  };
+  for (size_t r : order) {
+    const Run& run = runs[r];
     bool free = true;
-    for (int t = run.first; t <= run.last && free; ++t) free = !claim(t, run.a) && !claim(t, run.b);
+    for (int t = run.first; t <= run.last && free; ++t) free = !taken_by(t, run.a) && !taken_by(t, run.b);
     if (!free) continue;
     for (int t = run.first; t <= run.last; ++t) {
-      claim(t, run.a) = claim(t, run.b) = 1;
+      claimed[static_cast<size_t>(t)].push_back(owner(run.a));
+      claimed[static_cast<size_t>(t)].push_back(owner(run.b));
       for (int c = 0; c < 3; ++c) std::swap(p(t, 3 * run.a + c), p(t, 3 * run.b + c));
     }
     report.swaps.push_back({run.a, run.b, run.first, run.last});
