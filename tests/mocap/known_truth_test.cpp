@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <cstdlib>
 #include <random>
 
 #include "mocap_test_util.h"
@@ -13,9 +14,7 @@
 namespace sh::mocap {
 namespace {
 
-// Disabled while open (issue 16): the swap repair also exchanges LKneeOut and RKneeOut, the
-// thigh markers' segment mates, during the LThigh-RThigh swap, and the knee then fits 18 cm off.
-TEST(KnownTruth, DISABLED_SwapsFoundAndJointsRecoveredFromNoisyGappyMarkers) {
+TEST(KnownTruth, SwapsFoundAndJointsRecoveredFromNoisyGappyMarkers) {
   SH_REQUIRE_SHARED(clip_path, "beat2-sample/2_scott_0_1_1.npz");
   const int first = 300, count = 600;  // 20 s of the clip
   const test::KnownTruth truth = test::make_truth(clip_path, first, count, 120.0, "motive-baseline");
@@ -53,7 +52,7 @@ TEST(KnownTruth, DISABLED_SwapsFoundAndJointsRecoveredFromNoisyGappyMarkers) {
 
   const CleanReport report = clean_markers(&m, truth.segment);
   // Both swaps found, over the frames injected.
-  EXPECT_EQ(report.swaps.size(), 2u) << report.to_json()["swaps"].dump();
+  EXPECT_EQ(report.swaps.size(), 2u) << report.to_json()["swaps"].dump() << report.to_json()["ghosts"].dump();
   ASSERT_GE(report.swaps.size(), 2u);
   // Each injected swap is one event between the markers injected, over the frames injected.
   const auto found = [&](int a, int b, int t0, int t1) {
@@ -79,6 +78,16 @@ TEST(KnownTruth, DISABLED_SwapsFoundAndJointsRecoveredFromNoisyGappyMarkers) {
               dropped, 100.0 * dropped / (double(T) * M), report.totals.gaps_spline + report.totals.gaps_rigid,
               report.totals.gaps_left, 1e3 * fits.rms_m, 1e3 * e.mean_m, 1e3 * e.max_m, e.worst_joint,
               fits.poses.rows() / fits.seconds);
+  if (std::getenv("SH_DEBUG_FIT")) {
+    int seen = 0;
+    for (int k = 0; k < at30.num_markers(); ++k) seen += at30.valid(e.worst_frame, k) ? 1 : 0;
+    std::printf("betas %.3f (truth %.3f); worst frame %d sees %d of %d markers; ", subject.betas(0), truth.betas(0),
+                e.worst_frame, seen, at30.num_markers());
+    for (int k = 0; k < at30.num_markers(); ++k) {
+      if (!at30.valid(e.worst_frame, k)) std::printf("%s ", at30.labels[static_cast<size_t>(k)].c_str());
+    }
+    std::printf("\n");
+  }
   EXPECT_LT(e.mean_m, 0.010);
   EXPECT_LT(e.max_m, 0.025);
   EXPECT_LT(fits.rms_m, 0.005);

@@ -6,6 +6,7 @@
 //   import   BVH (CMU, LAFAN1, Mixamo) or AMASS npz into the BEAT2 layout, so `retarget` takes it
 // Inputs may be folders (every capture inside, one after another); a take already written is
 // skipped, so an interrupted batch resumes where it stopped.
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 
@@ -38,7 +39,7 @@ struct Options {
   std::vector<std::string> inputs;
   std::string layout = "motive-baseline", out, report, config, body, audio, gloves, sync = "offset", format, joint_map;
   std::vector<std::string> set;
-  std::string emotion = "neutral", speaker_name = "actor";
+  std::string emotion = "neutral", speaker_name = "actor", split = "train";
   int speaker = 1, take = 0, threads = 2;
   double audio_offset = 0.0, scale = 0.0;
   bool no_clean = false, no_analog = false;
@@ -114,6 +115,7 @@ json defaults() {
               {"hand_prior", w.hand_prior},
               {"velocity", w.velocity},
               {"spine_coupling", w.spine_coupling},
+              {"hold", w.hold},
               {"missing_boost", w.missing_boost},
               {"subject_data", w.subject_data},
               {"subject_betas", w.subject_betas},
@@ -143,6 +145,7 @@ void apply_config(const json& cfg, sh::mocap::CleanOptions* c, sh::mocap::FitOpt
   f->weights.hand_prior = w.at("hand_prior").get<double>();
   f->weights.velocity = w.at("velocity").get<double>();
   f->weights.spine_coupling = w.at("spine_coupling").get<double>();
+  f->weights.hold = w.at("hold").get<double>();
   f->weights.missing_boost = w.at("missing_boost").get<double>();
   f->weights.subject_data = w.at("subject_data").get<double>();
   f->weights.subject_betas = w.at("subject_betas").get<double>();
@@ -242,11 +245,19 @@ json fit_one(const Options& o, const fs::path& path, const sh::body::BodyModel& 
   const sh::mocap::MarkerLayout layout = sh::mocap::load_layout(o.layout);
   json entry = {{"capture", path.string()}, {"markers", m.num_markers()}, {"frames", m.num_frames()},
                 {"rate_hz", m.rate_hz}};
+  const auto now = [] { return std::chrono::steady_clock::now(); };
+  const auto seconds_since = [&](std::chrono::steady_clock::time_point t) {
+    return std::chrono::duration<double>(now() - t).count();
+  };
+  auto t0 = now();
   if (!o.no_clean) entry["clean"] = sh::mocap::clean_markers(&m, segments_of(layout, m), clean).to_json();
+  entry["clean_seconds"] = seconds_since(t0);
   const sh::io::MarkerTrajectories body_frame = sh::mocap::to_body_frame(m);
   const sh::io::MarkerTrajectories at30 =
       std::abs(m.rate_hz - 30.0) < 1e-9 ? body_frame : sh::mocap::resample_markers(body_frame, 30.0);
+  t0 = now();
   const sh::mocap::SubjectFit subject = sh::mocap::fit_subject(body, layout, at30, fit);
+  entry["subject_seconds"] = seconds_since(t0);
   std::optional<sh::motion::RowMatrixXd> gloves;
   if (!o.gloves.empty()) {
     // The glove stream resampled onto the 30 fps frames (same start assumed: a given offset
@@ -272,11 +283,12 @@ json fit_one(const Options& o, const fs::path& path, const sh::body::BodyModel& 
   }
   fs::path npz;
   if (!o.audio.empty()) {
-    npz = sh::mocap::write_take(o.out, clip, o.audio, offset);
+    npz = sh::mocap::write_take(o.out, clip, o.audio, offset, o.split);
   } else {
     npz = fs::path(o.out) / "smplxflame_30" / (clip.id + ".npz");
     fs::create_directories(npz.parent_path());
     sh::datasets::write_beat2_npz(npz, clip);
+    sh::mocap::add_to_split_csv(o.out, clip.id, o.split);
   }
   json per_marker = json::array();
   for (int k = 0; k < fits.residual.cols(); ++k) {
@@ -428,6 +440,9 @@ int main(int argc, char** argv) {
   fit->add_option("--audio-offset", o.audio_offset, "seconds into the speech where capture frame 0 was taken");
   fit->add_option("--sync", o.sync, "offset (use --audio-offset) or timecode (Motive start time vs the wav's bext)")
       ->check(CLI::IsMember({"offset", "timecode"}));
+  fit->add_option("--split", o.split, "the takes' split in train_test_split.csv")
+      ->check(CLI::IsMember({"train", "val", "test", "additional"}))
+      ->capture_default_str();
   fit->add_option("--gloves", o.gloves, "glove BVH whose finger rotations become the hand pose");
   fit->add_option("--threads", o.threads, "threads for per-frame fitting")->capture_default_str();
   fit->add_flag("--no-clean", o.no_clean, "fit the markers as they are");

@@ -175,4 +175,27 @@ class JointCoupling : public ceres::SizedCostFunction<3, kBodyPose> {
   double weight_;
 };
 
+// weight * (theta_j - theta_j of the previous frame) for one joint of the body-pose block: holds
+// a joint whose markers are missing where it was, instead of letting the zero-mean prior pull
+// the directions the remaining markers no longer see.
+class JointHold : public ceres::SizedCostFunction<3, kBodyPose> {
+ public:
+  JointHold(int joint, const Eigen::Vector3d& previous, double weight)
+      : joint_(joint), previous_(previous), weight_(weight) {}
+  bool Evaluate(double const* const* x, double* residual, double** jacobian) const override {
+    const int i = 3 * (joint_ - 1);
+    for (int c = 0; c < 3; ++c) residual[c] = weight_ * (x[0][i + c] - previous_(c));
+    if (jacobian && jacobian[0]) {
+      for (int k = 0; k < 3 * kBodyPose; ++k) jacobian[0][k] = 0.0;
+      for (int c = 0; c < 3; ++c) jacobian[0][c * kBodyPose + i + c] = weight_;
+    }
+    return true;
+  }
+
+ private:
+  int joint_;
+  Eigen::Vector3d previous_;
+  double weight_;
+};
+
 }  // namespace sh::mocap::detail

@@ -115,7 +115,7 @@ io::MarkerTrajectories to_body_frame(const io::MarkerTrajectories& markers) {
   return out;
 }
 
-namespace {
+namespace detail {
 
 // One frame's problem: marker terms, priors, velocity. `pose_scale` multiplies the priors
 // (the first frame's 10x, 5x, 1x passes).
@@ -171,6 +171,24 @@ void solve_frame(const body::BodyModel& model, const double* rest, const Resolve
     }
     problem.AddResidualBlock(new WeightedDifference(hand_mean, w.hand_prior * boost * pose_scale), nullptr, hands);
   }
+  if (prev1 && w.hold > 0.0) {
+    // Joints (1..21) with some of their layout markers unseen here: held by the fraction unseen.
+    int total_on[kBodyJoints] = {0}, seen_on[kBodyJoints] = {0};
+    for (int m = 0; m < total; ++m) {
+      const int j = layout.joint[static_cast<size_t>(m)];
+      if (j < kBodyJoints) ++total_on[j];
+    }
+    for (int m : obs.ids) {
+      const int j = layout.joint[static_cast<size_t>(m)];
+      if (j < kBodyJoints) ++seen_on[j];
+    }
+    for (int j = 1; j < kBodyJoints; ++j) {
+      if (total_on[j] == 0 || seen_on[j] == total_on[j]) continue;
+      const double unseen = static_cast<double>(total_on[j] - seen_on[j]) / total_on[j];
+      problem.AddResidualBlock(new JointHold(j, prev1->x.segment<3>(6 + 3 * (j - 1)), w.hold * unseen), nullptr,
+                               body);
+    }
+  }
   if (prev1 && prev2 && w.velocity > 0.0) {
     // Constant-velocity prediction 2 x_{t-1} - x_{t-2}, per block.
     const Eigen::VectorXd pred = 2.0 * prev1->x - prev2->x;
@@ -191,6 +209,10 @@ void solve_frame(const body::BodyModel& model, const double* rest, const Resolve
   ceres::Solver::Summary summary;
   ceres::Solve(so, &problem, &summary);
 }
+
+}  // namespace detail
+
+namespace {
 
 // Fits frames [begin, end) in order; frames before `keep` only warm the track up.
 void fit_run(const body::BodyModel& model, const double* rest, const MatchedMarkers& mm,

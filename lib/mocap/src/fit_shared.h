@@ -29,5 +29,12 @@ bool layout_has_fingers(const ResolvedLayout& layout);
 void rigid_align(const body::BodyModel& model, const double* rest, const ResolvedLayout& layout,
                  const std::vector<int>& ids, const std::vector<Eigen::Vector3d>& targets, FrameParams* out);
 void set_silent(ceres::Solver::Options* options);
+// One frame's problem, solved in place from *x: marker terms (options.weights.data x the
+// visible fraction), the pose priors (x pose_scale, raised for missing markers), the spine
+// coupling and, given the two previous frames, the constant-velocity term.
+void solve_frame(const body::BodyModel& model, const double* rest, const ResolvedLayout& layout,
+                 const FrameObservation& obs, const FitOptions& options, bool fit_hands,
+                 const Eigen::VectorXd& hand_mean, const FrameParams* prev1, const FrameParams* prev2,
+                 double pose_scale, FrameParams* x);
 
 }  // namespace sh::mocap::detail

@@ -3,11 +3,13 @@
 
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <stdexcept>
 
 #include <sndfile.h>
 
 #include "sh/core/error.h"
+#include "sh/core/files.h"
 #include "sh/datasets/beat2.h"
 #include "sh/io/wav.h"
 #include "sh/motion/emotions.h"
@@ -90,8 +92,32 @@ std::optional<double> wav_start_time_of_day(const std::filesystem::path& path) {
   return samples / info.samplerate;
 }
 
+void add_to_split_csv(const std::filesystem::path& dir, const std::string& id, const std::string& split) {
+  if (split != "train" && split != "val" && split != "test" && split != "additional") {
+    throw std::invalid_argument("split '" + split + "' is not train, val, test or additional");
+  }
+  const auto csv = dir / "train_test_split.csv";
+  // scan_beat2 validates an existing csv (and throws sh::Error naming it) before it is rewritten.
+  if (std::filesystem::exists(csv)) datasets::scan_beat2(dir);
+  // Keep every listed row (also ids whose files are elsewhere), replacing this id's.
+  std::string text = "id,type\n";
+  if (std::filesystem::exists(csv)) {
+    std::ifstream in(csv);
+    std::string line;
+    std::getline(in, line);  // header
+    while (std::getline(in, line)) {
+      if (line.empty()) continue;
+      if (line.substr(0, line.find(',')) == id) continue;
+      text += line + "\n";
+    }
+  }
+  text += id + "," + split + "\n";
+  write_file_atomic(csv, text);
+}
+
 std::filesystem::path write_take(const std::filesystem::path& dir, const motion::Clip& clip,
-                                 const std::filesystem::path& speech_wav, double speech_offset_s) {
+                                 const std::filesystem::path& speech_wav, double speech_offset_s,
+                                 const std::string& split) {
   if (!std::isfinite(speech_offset_s)) throw std::invalid_argument("write_take: the speech offset must be finite");
   // Read the speech first: a bad wav must leave nothing written.
   const io::Audio speech = io::read_wav_16k(speech_wav);
@@ -109,6 +135,7 @@ std::filesystem::path write_take(const std::filesystem::path& dir, const motion:
   std::filesystem::create_directories(dir / "wave16k");
   io::write_wav(dir / "wave16k" / (clip.id + ".wav"), cut);
   datasets::write_beat2_npz(npz, clip);
+  add_to_split_csv(dir, clip.id, split);
   return npz;
 }
 

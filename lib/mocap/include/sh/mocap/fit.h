@@ -39,6 +39,7 @@ struct FitWeights {
   double hand_prior = 1.0;
   double velocity = 2.5;      // x (theta_t - (2 theta_{t-1} - theta_{t-2}))
   double spine_coupling = 16.0;  // x (spine1 - spine2), x (spine2 - spine3): ours, not MoSh's
+  double hold = 20.0;            // x unseen fraction x (theta_j - theta_j,t-1), joints with markers lost: ours
   double missing_boost = 2.5; // priors x (1 + missing / total x missing_boost)
   // Stage one (per subject).
   double subject_data = 75.0;

@@ -43,9 +43,13 @@ std::optional<double> motive_start_time_of_day(const std::string& text);
 std::optional<double> wav_start_time_of_day(const std::filesystem::path& path);
 
 // Writes the take; the speech (any rate, mixed to mono) is resampled to 16 kHz and cut to
-// [offset, offset + clip duration), zero-padded where the recording does not cover it.
-// Returns the npz path. Both files are written atomically.
+// [offset, offset + clip duration), zero-padded where the recording does not cover it; the id
+// is listed in <dir>/train_test_split.csv under `split` (the file made or updated, its other
+// rows kept). Returns the npz path. Every file is written atomically.
 std::filesystem::path write_take(const std::filesystem::path& dir, const motion::Clip& clip,
-                                 const std::filesystem::path& speech_wav, double speech_offset_s);
+                                 const std::filesystem::path& speech_wav, double speech_offset_s,
+                                 const std::string& split = "train");
+// Lists id under split ("train", "val", "test", "additional") in <dir>/train_test_split.csv.
+void add_to_split_csv(const std::filesystem::path& dir, const std::string& id, const std::string& split);
 
 }  // namespace sh::mocap
