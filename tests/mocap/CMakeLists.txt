@@ -1,1 +1,9 @@
 sh_test(NAME mocap DIR ${CMAKE_CURRENT_SOURCE_DIR} DEPS sh::mocap sh::body sh::io sh::datasets)
+# The end-to-end test runs a fitted capture through the tools a user would: fit, data check,
+# retarget, render.
+add_dependencies(test_mocap socialhumanoid-mocap socialhumanoid-data)
+foreach(_tool retarget render)
+  if(TARGET socialhumanoid-${_tool})
+    add_dependencies(test_mocap socialhumanoid-${_tool})
+  endif()
+endforeach()

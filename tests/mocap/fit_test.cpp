@@ -28,6 +28,7 @@ TEST(Layout, BuiltinsResolveOnTheStandinAndRoundTripThroughAFile) {
   EXPECT_EQ(builtin_layout("motive-baseline").size(), 39);
   EXPECT_EQ(builtin_layout("motive-baseline-fingers").size(), 49);
   EXPECT_EQ(builtin_layout("mosh").size(), 67);
+  EXPECT_EQ(builtin_layout("opensim-gait").size(), 44);
   const auto dir = testing::temp_dir("layout");
   const MarkerLayout l = builtin_layout("motive-baseline");
   write_layout(dir / "suit.yaml", l);

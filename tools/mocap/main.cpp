@@ -5,7 +5,7 @@
 //            written as a BEAT2 take (30 fps npz + 16 kHz wav) with its emotion and speaker
 //   import   BVH (CMU, LAFAN1, Mixamo) or AMASS npz into the BEAT2 layout, so `retarget` takes it
 // Inputs may be folders (every capture inside, one after another); a take already written is
-// skipped, so an interrupted batch resumes where it stopped.
+// skipped (unless --force), so an interrupted batch resumes where it stopped.
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -42,7 +42,7 @@ struct Options {
   std::string emotion = "neutral", speaker_name = "actor", split = "train";
   int speaker = 1, take = 0, threads = 2;
   double audio_offset = 0.0, scale = 0.0;
-  bool no_clean = false, no_analog = false;
+  bool no_clean = false, no_analog = false, force = false;
 };
 
 std::string lower_ext(const fs::path& p) {
@@ -341,7 +341,7 @@ int run_fit(const Options& o) {
     sh::mocap::TakeLabels l = labels;
     l.take = labels.take + static_cast<int>(i);
     const fs::path done = fs::path(o.out) / "smplxflame_30" / (sh::mocap::take_id(l) + ".npz");
-    if (files.size() > 1 && fs::exists(done)) {
+    if (!o.force && fs::exists(done)) {
       std::printf("%s: %s already written, skipped\n", files[i].c_str(), done.c_str());
       takes.push_back({{"capture", files[i].string()}, {"skipped", done.string()}});
       continue;
@@ -364,7 +364,7 @@ int run_import(const Options& o) {
   const fs::path dir = fs::path(o.out) / "smplxflame_30";
   for (const fs::path& p : expand(o.inputs, {".bvh", ".npz"})) {
     const fs::path out = dir / (p.stem().string() + ".npz");
-    if (fs::exists(out)) {
+    if (!o.force && fs::exists(out)) {
       std::printf("%s: %s already written, skipped\n", p.c_str(), out.c_str());
       continue;
     }
@@ -446,6 +446,7 @@ int main(int argc, char** argv) {
   fit->add_option("--gloves", o.gloves, "glove BVH whose finger rotations become the hand pose");
   fit->add_option("--threads", o.threads, "threads for per-frame fitting")->capture_default_str();
   fit->add_flag("--no-clean", o.no_clean, "fit the markers as they are");
+  fit->add_flag("--force", o.force, "fit again a take already written (default: skip it, so a batch resumes)");
   common(fit);
 
   auto* import = app.add_subcommand("import", "BVH (CMU, LAFAN1, Mixamo) or AMASS npz to the BEAT2 layout");
@@ -454,6 +455,7 @@ int main(int argc, char** argv) {
   import->add_option("--body", o.body, "SMPL-X model npz (default: the built-in stand-in)");
   import->add_option("--joint-map", o.joint_map, "cmu, lafan1 or mixamo (default: from the joint names)");
   import->add_option("--scale", o.scale, "metres per BVH unit (default: from the leg length)");
+  import->add_flag("--force", o.force, "import again what is already written");
   import->add_option("--threads", o.threads, "threads for per-frame fitting")->capture_default_str();
   common(import);
 

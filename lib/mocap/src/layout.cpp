@@ -162,6 +162,43 @@ MarkerLayout mosh_layout() {
   return l;
 }
 
+// OpenSim's walking gait set (walking2.c3d): Plug-in-Gait trunk and pelvis markers, thigh and
+// shank clusters, femoral condyles, malleoli, foot markers and the computed joint centres.
+MarkerLayout gait_layout() {
+  MarkerLayout l;
+  l.name = "opensim-gait";
+  const std::vector<Row> mid = {
+      {"T10", "spine2", nullptr, 0.0, 0.0, -0.12},
+      {"C7", "spine3", "neck", 0.0, -0.010, -0.095},
+      {"STRN", "spine3", nullptr, 0.0, -0.020, 0.140},
+      {"CLAV", "spine3", "neck", 0.0, -0.060, 0.075},
+  };
+  const std::vector<Row> side = {
+      {"ASI", "pelvis", "left_hip", 0.030, 0.085, 0.110},
+      {"PSI", "pelvis", "left_hip", -0.055, 0.100, -0.100},
+      {"FHD", "head", nullptr, 0.045, 0.125, 0.095},
+      {"BHD", "head", nullptr, 0.045, 0.110, -0.090},
+      {"TH1", "left_hip", nullptr, 0.080, -0.150, 0.020},
+      {"TH2", "left_hip", nullptr, 0.085, -0.220, 0.050},
+      {"TH3", "left_hip", nullptr, 0.080, -0.250, -0.010},
+      {"TB1", "left_knee", nullptr, 0.070, -0.120, 0.030},
+      {"TB2", "left_knee", nullptr, 0.075, -0.200, 0.050},
+      {"TB3", "left_knee", nullptr, 0.070, -0.220, 0.0},
+      {"LFC", "left_hip", "left_knee", 0.050, 0.0, 0.0},
+      {"MFC", "left_hip", "left_knee", -0.050, 0.0, 0.0},
+      {"LMAL", "left_knee", "left_ankle", 0.040, 0.0, 0.0},
+      {"MMAL", "left_knee", "left_ankle", -0.035, 0.0, 0.0},
+      {"CAL", "left_ankle", nullptr, 0.0, -0.045, -0.065},
+      {"MT1", "left_ankle", "left_foot", -0.030, 0.0, -0.010},
+      {"MT2", "left_ankle", "left_foot", 0.005, 0.015, 0.0},
+      {"HJC", "left_hip", nullptr, 0.0, 0.0, 0.0},
+      {"KJC", "left_knee", nullptr, 0.0, 0.0, 0.0},
+      {"AJC", "left_ankle", nullptr, 0.0, 0.0, 0.0},
+  };
+  add_rows(&l, mid, side, "L", "R");
+  return l;
+}
+
 std::string joint_text(int j) { return std::string(motion::kJointNames[static_cast<size_t>(j)]); }
 
 }  // namespace
@@ -174,13 +211,14 @@ int MarkerLayout::find(const std::string& marker_name) const {
 }
 
 std::vector<std::string> builtin_layout_names() {
-  return {"motive-baseline", "motive-baseline-fingers", "mosh"};
+  return {"motive-baseline", "motive-baseline-fingers", "mosh", "opensim-gait"};
 }
 
 MarkerLayout builtin_layout(const std::string& name) {
   if (name == "motive-baseline") return motive_baseline(false);
   if (name == "motive-baseline-fingers") return motive_baseline(true);
   if (name == "mosh") return mosh_layout();
+  if (name == "opensim-gait") return gait_layout();
   std::string known;
   for (const auto& n : builtin_layout_names()) known += (known.empty() ? "" : ", ") + n;
   throw std::invalid_argument("unknown marker layout '" + name + "' (built in: " + known + ")");

@@ -98,9 +98,16 @@ TrainGenResult train_gen_impl(const TrainGenOptions& options) {
   data_options.speakers = cfg.data.speakers;
   data_options.threads = t.workers;
   const GenDataset set = load_gen_dataset(options.data, tokenizer, data_options);
+  // A fine-tune keeps the audio scaling its weights were trained with: statistics of a small
+  // affect corpus (one fitted capture, say) would feed the network features it never saw.
   AudioNorm norm;
+  Checkpoint init_checkpoint;
+  const fs::path init_path = options.init.empty() || resuming ? fs::path() : checkpoint_in(options.init);
+  if (!init_path.empty()) init_checkpoint = load_checkpoint(init_path, kGenCheckpointFormat);
   if (resuming) {
     norm = audio_norm_from(resume, ckpt_path);
+  } else if (!init_path.empty()) {
+    norm = audio_norm_from(init_checkpoint, init_path);
   } else {
     norm = compute_audio_norm(set);
   }
@@ -121,10 +128,10 @@ TrainGenResult train_gen_impl(const TrainGenOptions& options) {
   Denoiser net(dc);
   if (resuming) {
     load_module_state(*net, resume, "denoiser.", ckpt_path);
-  } else if (!options.init.empty()) {
-    const fs::path init = checkpoint_in(options.init);
-    const Checkpoint c = load_checkpoint(init, kGenCheckpointFormat);
-    load_module_state(*net, c, c.meta.value("has_ema", false) ? "ema." : "denoiser.", init);
+  } else if (!init_path.empty()) {
+    load_module_state(*net, init_checkpoint, init_checkpoint.meta.value("has_ema", false) ? "ema." : "denoiser.",
+                      init_path);
+    init_checkpoint = Checkpoint();
   }
   net->to(device);
   net->train();

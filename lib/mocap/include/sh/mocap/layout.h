@@ -45,7 +45,8 @@ struct MarkerLayout {
 
 // "motive-baseline" (39 markers, Motive's Baseline + toe labels), "motive-baseline-fingers"
 // (the same plus five fingertip markers per hand), "mosh" (the 67-marker SOMA/MoSh test
-// layout's names). Throws std::invalid_argument for another name.
+// layout's names), "opensim-gait" (44: OpenSim's walking gait set, Plug-in-Gait trunk and pelvis
+// with thigh and shank clusters and joint centres). Throws std::invalid_argument for another name.
 MarkerLayout builtin_layout(const std::string& name);
 std::vector<std::string> builtin_layout_names();
 
