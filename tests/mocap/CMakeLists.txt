@@ -7,3 +7,5 @@ foreach(_tool retarget render)
     add_dependencies(test_mocap socialhumanoid-${_tool})
   endif()
 endforeach()
+# Layout files shipped as examples (docs/layouts) are read from the source tree.
+target_compile_definitions(test_mocap PRIVATE SH_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

@@ -74,6 +74,19 @@ TEST(MocapTool, FittedCaptureGoesThroughDataCheckRetargetAndRender) {
   EXPECT_GT(fs::file_size(dir / "frame.png"), 1000u);
 }
 
+TEST(MocapTool, TheViconUpperLimbCaptureFitsWithItsLayoutFile) {
+  SH_REQUIRE_SHARED(vicon, "mocap/markers_analogs.c3d");
+  const fs::path dir = sh::testing::temp_dir("mocap_tool_vicon");
+  const fs::path layout = fs::path(SH_SOURCE_DIR) / "docs/layouts/pyomeca-upper-limb.yaml";
+  const auto r = run_tool("socialhumanoid-mocap", {"fit", vicon.string(), "--layout", layout.string(), "--out",
+                                                   (dir / "takes").string(), "--report", (dir / "r.json").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  const json take = json::parse(sh::read_file(dir / "r.json"))["outputs"]["takes"][0];
+  EXPECT_EQ(take["per_marker"].size(), 43u);  // the subject's markers; the 8 box markers are not the body's
+  EXPECT_EQ(take["per_frame_rms_mm"].size(), 174u);  // 580 frames at 100 Hz -> 30 fps
+  EXPECT_LT(take["rms_mm"].get<double>(), 20.0);
+}
+
 TEST(MocapTool, BadInputIsRefusedBeforeAnythingIsWritten) {
   SH_REQUIRE_SHARED(walking, "mocap/walking2.c3d");
   const fs::path dir = sh::testing::temp_dir("mocap_tool_bad");
