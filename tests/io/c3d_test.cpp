@@ -472,20 +472,14 @@ TEST(C3dVaxFloat, KnownPatternsAndRoundTrip) {
 
 // --- corruption: every trial reads or throws sh::Error naming the file -----------------------
 
-// True when the file was read, false when it threw sh::Error naming the file.
+// True when the file was read (with consistent shapes), false when it threw sh::Error naming it.
 bool reads_or_names_file(const std::filesystem::path& path, bool read_analog, bool must_fail, const std::string& trial) {
-  try {
-    const C3dFile f = read_c3d(path, C3dOptions{read_analog});
+  return test::reads_or_names_file(path, trial, [&](const std::filesystem::path& p) {
+    const C3dFile f = read_c3d(p, C3dOptions{read_analog});
     EXPECT_FALSE(must_fail) << trial << ": read a damaged file";
     EXPECT_EQ(f.points.positions.cols(), 3 * f.points.num_markers()) << trial;
     EXPECT_EQ(f.residuals.rows(), f.points.num_frames()) << trial;
-    return true;
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos) << trial << ": " << e.what();
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << trial << ": not an sh::Error: " << e.what();
-  }
-  return false;
+  });
 }
 
 TEST(C3dCorruption, TruncatedRealFileAlwaysThrows) {

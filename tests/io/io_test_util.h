@@ -184,4 +184,20 @@ inline ::sh::testing::CommandResult run_python(const std::string& script, const 
 
 inline bool have_program(const std::string& path) { return fs::exists(path); }
 
+// For the corruption tests of the readers: runs read(path), which reads the file and checks what
+// it got. True when it read; false when it threw an sh::Error naming the file. Any other
+// exception, or an sh::Error that does not name the file, fails the test.
+template <typename Read>
+bool reads_or_names_file(const fs::path& path, const std::string& trial, Read read) {
+  try {
+    read(path);
+    return true;
+  } catch (const ::sh::Error& e) {
+    EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos) << trial << ": " << e.what();
+  } catch (const std::exception& e) {
+    ADD_FAILURE() << trial << ": not an sh::Error: " << e.what();
+  }
+  return false;
+}
+
 }  // namespace sh::io::test

@@ -243,19 +243,13 @@ TEST(MotiveCsv, ErrorsNameFileLineAndColumn) {
   expect_error(replaced(good, "\"notes", "\"notes\n"), {"line 1", "not closed"});
 }
 
-// True when the file was read, false when it threw sh::Error naming the file.
+// True when the file was read (with consistent shapes), false when it threw sh::Error naming it.
 bool reads_or_names_file(const std::filesystem::path& path, const std::string& trial) {
-  try {
-    const MotiveCsv f = read_motive_csv(path);
+  return test::reads_or_names_file(path, trial, [&](const std::filesystem::path& p) {
+    const MotiveCsv f = read_motive_csv(p);
     EXPECT_EQ(f.markers.positions.cols(), 3 * f.markers.num_markers()) << trial;
     EXPECT_EQ(f.markers.num_frames(), f.time_s.size()) << trial;
-    return true;
-  } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find(path.string()), std::string::npos) << trial << ": " << e.what();
-  } catch (const std::exception& e) {
-    ADD_FAILURE() << trial << ": not an sh::Error: " << e.what();
-  }
-  return false;
+  });
 }
 
 TEST(MotiveCsv, TruncatedAndCorruptedFilesReadOrThrow) {
