@@ -9,6 +9,7 @@
 #include "sh/body/forward.h"
 #include "sh/mocap/fit.h"
 #include "sh/mocap/layout.h"
+#include "sh/mocap/resume.h"
 
 namespace sh::mocap {
 namespace {
@@ -78,6 +79,41 @@ TEST(Fit, RecoversKnownPosesFromCleanMarkers) {
   EXPECT_LT(e.mean_m, 0.005);
   EXPECT_LT(e.max_m, 0.02);
   EXPECT_TRUE(fits.unfitted_frames.empty());
+}
+
+TEST(Fit, InterruptedFitsResumeFromTheirBlocks) {
+  SH_REQUIRE_SHARED(clip_path, "beat2-sample/2_scott_0_1_1.npz");
+  const test::KnownTruth truth = test::make_truth(clip_path, 300, 200, 30.0, "motive-baseline");
+  const body::BodyModel& body = body::standin_body();
+  FitOptions options;
+  const auto dir = testing::temp_dir("resume") / "take";
+  const SubjectFit subject = fit_subject_resumable(body, builtin_layout("motive-baseline"), truth.markers, options, dir);
+  ASSERT_TRUE(std::filesystem::exists(dir / "subject.yaml"));
+  ResumeStats first;
+  const FrameFits full = fit_frames_resumable(body, subject, truth.markers, options, nullptr, dir, 60, {}, &first);
+  EXPECT_EQ(first.blocks_fitted, 4);  // 200 frames in blocks of 60
+  EXPECT_EQ(first.blocks_loaded, 0);
+  const test::JointError e = test::joint_error(truth, subject.betas, full);
+  EXPECT_LT(e.mean_m, 0.005);  // blocks meet without a seam worth the name
+  EXPECT_LT(e.max_m, 0.02);
+
+  // An interruption lost the third block: a rerun loads the subject and three blocks, fits one.
+  std::filesystem::remove(dir / "frames_120.npz");
+  const SubjectFit again = fit_subject_resumable(body, builtin_layout("motive-baseline"), truth.markers, options, dir);
+  EXPECT_LT((again.betas - subject.betas).norm(), 1e-12);
+  ResumeStats second;
+  const FrameFits resumed = fit_frames_resumable(body, again, truth.markers, options, nullptr, dir, 60, {}, &second);
+  EXPECT_EQ(second.blocks_loaded, 3);
+  EXPECT_EQ(second.blocks_fitted, 1);
+  EXPECT_LT((resumed.poses - full.poses).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_LT((resumed.trans - full.trans).cwiseAbs().maxCoeff(), 1e-9);
+  EXPECT_NEAR(resumed.rms_m, full.rms_m, 1e-9);
+
+  // The folder of another capture (another frame count) is refused, naming the file.
+  io::MarkerTrajectories shorter = truth.markers;
+  shorter.positions.conservativeResize(150, Eigen::NoChange);
+  EXPECT_SH_ERROR(fit_subject_resumable(body, builtin_layout("motive-baseline"), shorter, options, dir), "subject.json",
+                  "200");
 }
 
 }  // namespace

@@ -40,6 +40,7 @@ TEST(MocapTool, FittedCaptureGoesThroughDataCheckRetargetAndRender) {
   ASSERT_TRUE(fs::exists(npz));
   ASSERT_TRUE(fs::exists(takes / "wave16k" / (id + ".wav")));
   EXPECT_EQ(sh::read_file(takes / "train_test_split.csv"), "id,type\n" + id + ",train\n");
+  EXPECT_FALSE(fs::exists(takes / ".partial" / id));  // the resumable blocks go once the take is written
   const json rep = json::parse(sh::read_file(report));
   const json& take = rep["outputs"]["takes"][0];
   EXPECT_EQ(take["take"], id);

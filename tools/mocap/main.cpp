@@ -25,6 +25,7 @@
 #include "sh/mocap/clean.h"
 #include "sh/mocap/fit.h"
 #include "sh/mocap/layout.h"
+#include "sh/mocap/resume.h"
 #include "sh/mocap/skeleton_import.h"
 #include "sh/mocap/take.h"
 #include "sh/motion/clip.h"
@@ -40,7 +41,7 @@ struct Options {
   std::string layout = "motive-baseline", out, report, config, body, audio, gloves, sync = "offset", format, joint_map;
   std::vector<std::string> set;
   std::string emotion = "neutral", speaker_name = "actor", split = "train";
-  int speaker = 1, take = 0, threads = 2;
+  int speaker = 1, take = 0, threads = 2, block_frames = 9000;
   double audio_offset = 0.0, scale = 0.0;
   bool no_clean = false, no_analog = false, force = false;
 };
@@ -255,8 +256,10 @@ json fit_one(const Options& o, const fs::path& path, const sh::body::BodyModel& 
   const sh::io::MarkerTrajectories body_frame = sh::mocap::to_body_frame(m);
   const sh::io::MarkerTrajectories at30 =
       std::abs(m.rate_hz - 30.0) < 1e-9 ? body_frame : sh::mocap::resample_markers(body_frame, 30.0);
+  // Unfinished work of this take lives here until the take is written (a rerun resumes it).
+  const fs::path partial = fs::path(o.out) / ".partial" / sh::mocap::take_id(labels);
   t0 = now();
-  const sh::mocap::SubjectFit subject = sh::mocap::fit_subject(body, layout, at30, fit);
+  const sh::mocap::SubjectFit subject = sh::mocap::fit_subject_resumable(body, layout, at30, fit, partial);
   entry["subject_seconds"] = seconds_since(t0);
   std::optional<sh::motion::RowMatrixXd> gloves;
   if (!o.gloves.empty()) {
@@ -270,9 +273,15 @@ json fit_one(const Options& o, const fs::path& path, const sh::body::BodyModel& 
     gloves = full;
   }
   sh::Progress progress(path.filename().string(), at30.num_frames());
-  const sh::mocap::FrameFits fits = sh::mocap::fit_frames(body, subject, at30, fit, gloves ? &*gloves : nullptr,
-                                                          [&](int done, int) { progress.update(done); });
+  sh::mocap::ResumeStats resumed;
+  const sh::mocap::FrameFits fits =
+      sh::mocap::fit_frames_resumable(body, subject, at30, fit, gloves ? &*gloves : nullptr, partial, o.block_frames,
+                                      [&](int done, int) { progress.update(done); }, &resumed);
   progress.finish();
+  if (resumed.blocks_loaded > 0) {
+    std::printf("%s: resumed, %d of %d blocks were already fitted\n", path.c_str(), resumed.blocks_loaded,
+                resumed.blocks_loaded + resumed.blocks_fitted);
+  }
   const sh::motion::Clip clip = sh::mocap::fitted_clip(fits, subject.betas, 30.0, labels);
   double offset = o.audio_offset;
   if (o.sync == "timecode") {
@@ -309,6 +318,7 @@ json fit_one(const Options& o, const fs::path& path, const sh::body::BodyModel& 
     }
     per_frame.push_back(n ? 1e3 * std::sqrt(sq / n) : 0.0);
   }
+  fs::remove_all(partial);
   std::printf("%s: %d frames at 30 fps fitted in %.1f s (%.0f frames/s), marker RMS %.2f mm (subject %.2f mm) -> %s\n",
               path.c_str(), static_cast<int>(fits.poses.rows()), fits.seconds, fits.poses.rows() / fits.seconds,
               1e3 * fits.rms_m, 1e3 * subject.rms_m, npz.c_str());
@@ -316,7 +326,8 @@ json fit_one(const Options& o, const fs::path& path, const sh::body::BodyModel& 
                 {"subject_frames", subject.frames}, {"subject_rms_mm", 1e3 * subject.rms_m},
                 {"rms_mm", 1e3 * fits.rms_m}, {"fit_seconds", fits.seconds},
                 {"frames_per_second", fits.poses.rows() / fits.seconds}, {"unfitted_frames", fits.unfitted_frames.size()},
-                {"per_marker", per_marker}, {"per_frame_rms_mm", per_frame}, {"speech_offset_s", offset}});
+                {"per_marker", per_marker}, {"per_frame_rms_mm", per_frame}, {"speech_offset_s", offset},
+                {"blocks_resumed", resumed.blocks_loaded}});
   return entry;
 }
 
@@ -446,6 +457,9 @@ int main(int argc, char** argv) {
   fit->add_option("--gloves", o.gloves, "glove BVH whose finger rotations become the hand pose");
   fit->add_option("--threads", o.threads, "threads for per-frame fitting")->capture_default_str();
   fit->add_flag("--no-clean", o.no_clean, "fit the markers as they are");
+  fit->add_option("--block-frames", o.block_frames, "frames per resumable block of the per-frame fit")
+      ->check(CLI::Range(30, 1 << 30))
+      ->capture_default_str();
   fit->add_flag("--force", o.force, "fit again a take already written (default: skip it, so a batch resumes)");
   common(fit);
 
