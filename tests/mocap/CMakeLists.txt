@@ -1,4 +1,4 @@
-sh_test(NAME mocap DIR ${CMAKE_CURRENT_SOURCE_DIR} DEPS sh::mocap sh::body sh::io sh::datasets)
+sh_test(NAME mocap DIR ${CMAKE_CURRENT_SOURCE_DIR} DEPS sh::mocap sh::body sh::io sh::datasets PkgConfig::SNDFILE)
 # The end-to-end test runs a fitted capture through the tools a user would: fit, data check,
 # retarget, render.
 add_dependencies(test_mocap socialhumanoid-mocap socialhumanoid-data)
