@@ -2,11 +2,13 @@
 // the real walking2.c3d fitted into a BEAT2 take that data check, retarget and render take.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 
 #include <nlohmann/json.hpp>
 
 #include "sh/core/files.h"
+#include "sh/datasets/beat2.h"
 #include "sh/testing/testing.h"
 
 namespace {
@@ -86,6 +88,47 @@ TEST(MocapTool, TheViconUpperLimbCaptureFitsWithItsLayoutFile) {
   EXPECT_EQ(take["per_marker"].size(), 43u);  // the subject's markers; the 8 box markers are not the body's
   EXPECT_EQ(take["per_frame_rms_mm"].size(), 174u);  // 580 frames at 100 Hz -> 30 fps
   EXPECT_LT(take["rms_mm"].get<double>(), 20.0);
+}
+
+TEST(MocapTool, CleanWritesACleanedC3dAndImportTakesBvh) {
+  SH_REQUIRE_SHARED(walking, "mocap/walking2.c3d");
+  SH_REQUIRE_SHARED(cmu, "mocap/cmu_01_01.bvh");
+  const fs::path dir = sh::testing::temp_dir("mocap_tool_clean");
+  auto r = run_tool("socialhumanoid-mocap", {"clean", walking.string(), "--layout", "opensim-gait", "--out",
+                                             (dir / "clean.c3d").string(), "--report", (dir / "r.json").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  const json clean = json::parse(sh::read_file(dir / "r.json"))["metrics"]["clean"];
+  EXPECT_EQ(clean["markers"].size(), 44u);
+  EXPECT_EQ(clean["frames"], 1249);
+  r = run_tool("socialhumanoid-mocap", {"inspect", (dir / "clean.c3d").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("44 markers, 1249 frames at 250 Hz"), std::string::npos) << r.out;
+
+  r = run_tool("socialhumanoid-mocap", {"import", cmu.string(), "--out", (dir / "imported").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  EXPECT_NE(r.out.find("688 frames at 30 fps"), std::string::npos) << r.out;  // 2752 at 120 Hz
+  EXPECT_TRUE(fs::exists(dir / "imported" / "smplxflame_30" / "cmu_01_01.npz"));
+}
+
+TEST(MocapTool, GloveFingersBecomeTheTakesHandPose) {
+  SH_REQUIRE_SHARED(walking, "mocap/walking2.c3d");
+  const fs::path dir = sh::testing::temp_dir("mocap_tool_gloves");
+  // A 30 fps glove take whose left index curls by 1 degree a frame about Z.
+  std::string bvh =
+      "HIERARCHY\nROOT LeftHand\n{\n OFFSET 0 0 0\n CHANNELS 3 Zrotation Yrotation Xrotation\n"
+      " JOINT LeftHandIndex1\n {\n  OFFSET 1 0 0\n  CHANNELS 3 Zrotation Yrotation Xrotation\n"
+      "  End Site\n  {\n   OFFSET 1 0 0\n  }\n }\n}\nMOTION\nFrames: 150\nFrame Time: 0.0333333333\n";
+  for (int t = 0; t < 150; ++t) bvh += "0 0 0 " + std::to_string(0.2 * t) + " 0 0\n";
+  sh::write_file_atomic(dir / "gloves.bvh", bvh);
+  const auto r = run_tool("socialhumanoid-mocap", {"fit", walking.string(), "--layout", "opensim-gait", "--gloves",
+                                                   (dir / "gloves.bvh").string(), "--out", (dir / "takes").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  const sh::motion::Clip clip = sh::datasets::read_beat2_npz(dir / "takes" / "smplxflame_30" / "1_actor_0_1_1.npz");
+  ASSERT_EQ(clip.frames(), 150);
+  // (Its frame time, 0.0333333333 s, puts its last frame a hair before the capture's: the last
+  // capture frame holds the glove's last.)
+  for (int t : {0, 50, 148}) EXPECT_NEAR(clip.poses(t, 3 * 25 + 2), 0.2 * t * M_PI / 180.0, 1e-4) << "frame " << t;
+  EXPECT_NEAR(clip.poses(149, 3 * 25 + 2), 0.2 * 148 * M_PI / 180.0, 1e-4);
 }
 
 TEST(MocapTool, BadInputIsRefusedBeforeAnythingIsWritten) {

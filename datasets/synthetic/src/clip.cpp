@@ -48,7 +48,9 @@ std::string ClipSpec::id() const {
 
 GeneratedClip generate_clip(const ClipSpec& spec) {
   const int emotion = datasets::emotion_from_sentence(spec.sentence_id);
-  if (emotion < 0) throw Error(spec.id(), "sentence id " + std::to_string(spec.sentence_id) + " is outside 1 .. 118");
+  if (emotion < 0 || emotion >= motion::kNumEmotions) {
+    throw Error(spec.id(), "sentence id " + std::to_string(spec.sentence_id) + " is outside 1 .. 118");
+  }
   const EmotionStyle& st = emotion_style(emotion);
   Rng rng{spec.seed, 0xC11Full, static_cast<uint64_t>(spec.speaker.id), static_cast<uint64_t>(spec.sentence_id),
           static_cast<uint64_t>(spec.recording_type)};

@@ -200,7 +200,10 @@ std::vector<SpeakerStyle> make_speakers(int count, uint64_t seed) {
 
 std::string sentence_text(int sentence_id, int k, uint64_t seed) {
   const int e = datasets::emotion_from_sentence(sentence_id);
-  if (e < 0) throw Error("sentence", "id " + std::to_string(sentence_id) + " is outside 1 .. 118");
+  // BEAT2's eight emotions only (119-126, our enthusiasm, has no synthetic templates).
+  if (e < 0 || e >= motion::kNumEmotions) {
+    throw Error("sentence", "id " + std::to_string(sentence_id) + " is outside 1 .. 118");
+  }
   Rng rng{seed, 0x7E47ull, static_cast<uint64_t>(sentence_id), static_cast<uint64_t>(k)};
   const auto& list = templates()[static_cast<size_t>(e)];
   return expand(list[static_cast<size_t>(rng.below(static_cast<int>(list.size())))], rng);

@@ -303,7 +303,9 @@ FrameFits fit_frames(const body::BodyModel& model, const SubjectFit& subject, co
   for (int t = 0; t < T; ++t) {
     if (!fitted[static_cast<size_t>(t)]) {
       out.unfitted_frames.push_back(t);
+      // The body holds its last fitted pose; the gloves still say what the fingers do.
       if (t > 0) out.poses.row(t) = out.poses.row(t - 1), out.trans.row(t) = out.trans.row(t - 1);
+      if (glove_hands) out.poses.block(t, 3 * kHandBegin, 1, kHandPose) = glove_hands->row(t);
       continue;
     }
     const Eigen::VectorXd& x = params[static_cast<size_t>(t)].x;
