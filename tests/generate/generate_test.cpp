@@ -122,6 +122,39 @@ TEST(TrainGen, ResumedAfterACrashItsLossesEqualAnUninterruptedRun) {
   }
 }
 
+TEST(TrainGen, InitGrowsTheEmotionTableForAffectMoCapsEnthusiasm) {
+  const Fixture& f = fixture();
+  const fs::path root = sh::testing::temp_dir("train_gen_grow");
+  // One clip of the corpus under an enthusiasm name (sentence 119, past BEAT2's eight emotions).
+  const datasets::Beat2Folder corpus = datasets::scan_beat2(f.corpus);
+  const datasets::ClipEntry& clip = corpus.clips.front();
+  const std::string id = std::to_string(clip.name.speaker) + "_" + clip.name.speaker_name + "_0_119_119";
+  fs::create_directories(root / "data" / "smplxflame_30");
+  fs::create_directories(root / "data" / "wave16k");
+  fs::copy_file(clip.motion, root / "data" / "smplxflame_30" / (id + ".npz"));
+  fs::copy_file(clip.audio, root / "data" / "wave16k" / (id + ".wav"));
+  write_file_atomic(root / "data" / "train_test_split.csv", "id,type\n" + id + ",train\n");
+  nn::TrainGenOptions o;
+  o.data = root / "data";
+  o.rvq = f.rvq;
+  o.init = f.gen;
+  o.out = root / "gen";
+  o.show_progress = false;
+  // The init model knows BEAT2's eight; an 8-emotion fine-tune cannot take label 8.
+  o.config = nn::resolve_gen_config("", {"train.max_steps=2", "train.seed=4"}, "tiny");
+  EXPECT_SH_ERROR(nn::train_gen(o), "enthusiasm", "model.num_emotions=9");
+  o.out = root / "gen9";
+  o.config = nn::resolve_gen_config("", {"train.max_steps=2", "train.seed=4", "model.num_emotions=9"}, "tiny");
+  nn::train_gen(o);
+  const json report = json::parse(read_file(o.out / "report.json"));
+  EXPECT_EQ(report["inputs"]["init_emotions"], 8);
+  EXPECT_EQ(report["metrics"]["end_step"], 2);
+  // The grown model generates the new label.
+  const Generator g = Generator::load(o.out);
+  const std::vector<std::string> names = g.emotions();
+  EXPECT_NE(std::find(names.begin(), names.end(), "enthusiasm"), names.end());
+}
+
 TEST(TrainGen, RefusesBadInput) {
   const Fixture& f = fixture();
   const fs::path root = sh::testing::temp_dir("train_gen_bad");

@@ -8,6 +8,7 @@
 #include "sh/audio/features.h"
 #include "sh/core/error.h"
 #include "sh/motion/clip.h"
+#include "sh/motion/emotions.h"
 #include "sh/motion/frame333.h"
 #include "sh/motion/parts.h"
 #include "sh/nn/flow.h"
@@ -93,7 +94,8 @@ int Generator::num_speakers() const { return impl_->model.config.num_speakers; }
 
 std::vector<std::string> Generator::emotions() const {
   std::vector<std::string> names;
-  for (int e = 0; e < std::min(impl_->model.config.num_emotions, motion::kNumEmotions); ++e) {
+  // BEAT2's eight, then AffectMoCap's enthusiasm for a model fine-tuned with nine.
+  for (int e = 0; e < std::min(impl_->model.config.num_emotions, motion::kNumEmotionLabels); ++e) {
     names.emplace_back(motion::emotion_name(e));
   }
   names.emplace_back("unknown");

@@ -13,6 +13,7 @@
 #include "sh/core/runtime.h"
 #include "sh/datasets/clips.h"
 #include "sh/io/config.h"
+#include "sh/motion/clip.h"
 #include "sh/nn/checkpoint.h"
 #include "sh/nn/denoiser.h"
 #include "sh/nn/flow.h"
@@ -26,6 +27,24 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 namespace {
+
+// A fine-tune may add emotions (AffectMoCap's enthusiasm after BEAT2's eight): the init model's
+// rows are kept, its unknown row moves to the end, and each new emotion starts as a copy of it,
+// so the model's first answer to a new label is its unconditioned one. Returns the init model's
+// emotion count when the table grew, else 0 (a larger table is left for load_module_state to
+// refuse with its shape message).
+int grow_emotion_table(Checkpoint* c, const std::string& prefix, int num_emotions) {
+  const auto it = c->tensors.find(prefix + "emotion.weight");
+  if (it == c->tensors.end()) return 0;
+  const torch::Tensor old = it->second;
+  const int64_t rows = old.size(0);
+  if (old.dim() != 2 || rows < 1 || rows >= num_emotions + 1) return 0;
+  torch::Tensor grown = torch::empty({num_emotions + 1, old.size(1)}, old.options());
+  grown.slice(0, 0, rows - 1).copy_(old.slice(0, 0, rows - 1));
+  grown.slice(0, rows - 1, num_emotions + 1).copy_(old[rows - 1].unsqueeze(0).expand({num_emotions + 2 - rows, old.size(1)}));
+  it->second = grown;
+  return static_cast<int>(rows - 1);
+}
 
 fs::path checkpoint_in(const fs::path& p) { return fs::is_directory(p) ? p / "checkpoint.pt" : p; }
 
@@ -98,6 +117,14 @@ TrainGenResult train_gen_impl(const TrainGenOptions& options) {
   data_options.speakers = cfg.data.speakers;
   data_options.threads = t.workers;
   const GenDataset set = load_gen_dataset(options.data, tokenizer, data_options);
+  for (const auto& clip : set.clips) {
+    if (clip.emotion >= dc.num_emotions) {
+      throw Error(options.data.string(), "clip " + clip.id + " has emotion '" + motion::emotion_name(clip.emotion) +
+                                             "' (label " + std::to_string(clip.emotion) + ") but the model has " +
+                                             std::to_string(dc.num_emotions) + " emotions: set model.num_emotions=" +
+                                             std::to_string(clip.emotion + 1));
+    }
+  }
   // A fine-tune keeps the audio scaling its weights were trained with: statistics of a small
   // affect corpus (one fitted capture, say) would feed the network features it never saw.
   AudioNorm norm;
@@ -126,11 +153,13 @@ TrainGenResult train_gen_impl(const TrainGenOptions& options) {
 
   if (!resuming) torch::manual_seed(t.seed);
   Denoiser net(dc);
+  int init_emotions = 0;  // > 0: the init model knew this many emotions, fewer than the config
   if (resuming) {
     load_module_state(*net, resume, "denoiser.", ckpt_path);
   } else if (!init_path.empty()) {
-    load_module_state(*net, init_checkpoint, init_checkpoint.meta.value("has_ema", false) ? "ema." : "denoiser.",
-                      init_path);
+    const std::string prefix = init_checkpoint.meta.value("has_ema", false) ? "ema." : "denoiser.";
+    init_emotions = grow_emotion_table(&init_checkpoint, prefix, dc.num_emotions);
+    load_module_state(*net, init_checkpoint, prefix, init_path);
     init_checkpoint = Checkpoint();
   }
   net->to(device);
@@ -272,6 +301,9 @@ TrainGenResult train_gen_impl(const TrainGenOptions& options) {
   report.inputs()["data"] = options.data.string();
   report.inputs()["rvq"] = options.rvq.string();
   if (!options.init.empty()) report.inputs()["init"] = options.init.string();
+  if (init_emotions > 0) {
+    report.inputs()["init_emotions"] = init_emotions;  // the init model's; the new ones start unconditioned
+  }
   report.config() = resolved;
   report.outputs()["run"] = out.string();
   report.outputs()["checkpoint"] = ckpt_path.string();
