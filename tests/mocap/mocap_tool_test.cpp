@@ -32,7 +32,9 @@ TEST(MocapTool, FittedCaptureGoesThroughDataCheckRetargetAndRender) {
   SH_REQUIRE_SHARED(speech, "beat2-sample/2_scott_0_2_2.wav");
   const fs::path dir = sh::testing::temp_dir("mocap_tool");
   const fs::path takes = dir / "takes", report = dir / "fit.json";
+  sh::write_file_atomic(dir / "mocap.yaml", "fit:\n  weights:\n    velocity: 5\n");
   const std::vector<std::string> fit = {"fit", walking.string(), "--layout", "opensim-gait", "--out", takes.string(),
+                                        "--config", (dir / "mocap.yaml").string(), "--set", "clean.cutoff_hz=8",
                                         "--emotion", "happiness", "--speaker-name", "walker", "--audio",
                                         speech.string(), "--audio-offset", "10", "--report", report.string()};
   auto r = run_tool("socialhumanoid-mocap", fit);
@@ -50,6 +52,10 @@ TEST(MocapTool, FittedCaptureGoesThroughDataCheckRetargetAndRender) {
   EXPECT_EQ(take["per_frame_rms_mm"].size(), 150u);  // 1249 frames at 250 Hz -> 30 fps
   EXPECT_LT(take["rms_mm"].get<double>(), 20.0);
   EXPECT_TRUE(take.contains("clean"));
+  EXPECT_EQ(rep["config"]["fit"]["weights"]["velocity"], 5);        // from the file
+  EXPECT_EQ(rep["config"]["clean"]["cutoff_hz"], 8);                // from --set
+  EXPECT_EQ(rep["config"]["fit"]["weights"]["data"], 400.0);        // MoSh++'s default
+  EXPECT_EQ(take["clean"]["cutoff_hz"], 8.0);                       // and used
 
   r = run_tool("socialhumanoid-data", {"check", takes.string()});
   EXPECT_EQ(r.exit_code, 0) << r.out << r.err;
@@ -145,13 +151,17 @@ TEST(MocapTool, BadInputIsRefusedBeforeAnythingIsWritten) {
   r = run_tool("socialhumanoid-mocap", {"fit", walking.string(), "--out", (dir / "c").string()});
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("labels are markers of this layout"), std::string::npos) << r.err;
+  r = run_tool("socialhumanoid-mocap", {"fit", walking.string(), "--layout", "opensim-gait", "--out",
+                                        (dir / "e").string(), "--set", "fit.weights.velocity=fast"});
+  EXPECT_NE(r.exit_code, 0);
+  EXPECT_NE(r.err.find("fit.weights.velocity"), std::string::npos) << r.err;
   const fs::path truncated = dir / "cut.c3d";
   const std::string bytes = sh::read_file(walking);
   sh::write_file_atomic(truncated, bytes.substr(0, bytes.size() / 2));
   r = run_tool("socialhumanoid-mocap", {"fit", truncated.string(), "--layout", "opensim-gait", "--out", (dir / "d").string()});
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("cut.c3d"), std::string::npos) << r.err;
-  for (const char* sub : {"a", "b", "c", "d"}) EXPECT_FALSE(fs::exists(dir / sub)) << sub;
+  for (const char* sub : {"a", "b", "c", "d", "e"}) EXPECT_FALSE(fs::exists(dir / sub)) << sub;
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 //   import   BVH (CMU, LAFAN1, Mixamo) or AMASS npz into the BEAT2 layout, so `retarget` takes it
 // Inputs may be folders (every capture inside, one after another); a take already written is
 // skipped (unless --force), so an interrupted batch resumes where it stopped.
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -92,76 +93,57 @@ sh::io::MarkerTrajectories read_markers(const fs::path& path, bool analog, std::
   throw sh::Error(path.string(), "not a marker capture (.c3d or Motive .csv)");
 }
 
-json defaults() {
-  const sh::mocap::FitWeights w;
-  const sh::mocap::FitOptions f;
-  const sh::mocap::CleanOptions c;
-  return {{"clean",
-           {{"swap_tolerance_m", c.swaps.tolerance_m},
-            {"spline_max_gap_s", c.gaps.spline_max_gap_s},
-            {"rigid_max_gap_s", c.gaps.rigid_max_gap_s},
-            {"cutoff_hz", c.lowpass.cutoff_hz},
-            {"filter_order", c.lowpass.order}}},
-          {"fit",
-           {{"subject_frames", f.subject_frames},
-            {"seed", f.seed},
-            {"num_betas", f.num_betas},
-            {"fit_offsets", f.fit_offsets},
-            {"subject_iterations", f.subject_iterations},
-            {"frame_iterations", f.frame_iterations},
-            {"min_markers", f.min_markers},
-            {"weights",
-             {{"data", w.data},
-              {"body_prior", w.body_prior},
-              {"hand_prior", w.hand_prior},
-              {"velocity", w.velocity},
-              {"spine_coupling", w.spine_coupling},
-              {"hold", w.hold},
-              {"missing_boost", w.missing_boost},
-              {"subject_data", w.subject_data},
-              {"subject_betas", w.subject_betas},
-              {"subject_offset", w.subject_offset},
-              {"subject_body_prior", w.subject_body_prior},
-              {"anneal", w.anneal}}}}}};
+// Every configurable setting, listed once: visit(key, &field) for each. The same list writes the
+// defaults (and so the resolved config in the report) and reads the user's file and --set.
+template <typename Visit>
+void config_fields(sh::mocap::CleanOptions& c, sh::mocap::FitOptions& f, Visit&& visit) {
+  visit("/clean/swap_tolerance_m", &c.swaps.tolerance_m);
+  visit("/clean/spline_max_gap_s", &c.gaps.spline_max_gap_s);
+  visit("/clean/rigid_max_gap_s", &c.gaps.rigid_max_gap_s);
+  visit("/clean/cutoff_hz", &c.lowpass.cutoff_hz);
+  visit("/clean/filter_order", &c.lowpass.order);
+  visit("/fit/subject_frames", &f.subject_frames);
+  visit("/fit/seed", &f.seed);
+  visit("/fit/num_betas", &f.num_betas);
+  visit("/fit/fit_offsets", &f.fit_offsets);
+  visit("/fit/subject_iterations", &f.subject_iterations);
+  visit("/fit/frame_iterations", &f.frame_iterations);
+  visit("/fit/min_markers", &f.min_markers);
+  sh::mocap::FitWeights& w = f.weights;
+  visit("/fit/weights/data", &w.data);
+  visit("/fit/weights/body_prior", &w.body_prior);
+  visit("/fit/weights/hand_prior", &w.hand_prior);
+  visit("/fit/weights/velocity", &w.velocity);
+  visit("/fit/weights/spine_coupling", &w.spine_coupling);
+  visit("/fit/weights/hold", &w.hold);
+  visit("/fit/weights/missing_boost", &w.missing_boost);
+  visit("/fit/weights/subject_data", &w.subject_data);
+  visit("/fit/weights/subject_betas", &w.subject_betas);
+  visit("/fit/weights/subject_offset", &w.subject_offset);
+  visit("/fit/weights/subject_body_prior", &w.subject_body_prior);
+  visit("/fit/weights/anneal", &w.anneal);
 }
 
-void apply_config(const json& cfg, sh::mocap::CleanOptions* c, sh::mocap::FitOptions* f) {
-  const json& k = cfg.at("clean");
-  c->swaps.tolerance_m = k.at("swap_tolerance_m").get<double>();
-  c->gaps.spline_max_gap_s = k.at("spline_max_gap_s").get<double>();
-  c->gaps.rigid_max_gap_s = k.at("rigid_max_gap_s").get<double>();
-  c->lowpass.cutoff_hz = k.at("cutoff_hz").get<double>();
-  c->lowpass.order = k.at("filter_order").get<int>();
-  const json& j = cfg.at("fit");
-  f->subject_frames = j.at("subject_frames").get<int>();
-  f->seed = j.at("seed").get<unsigned>();
-  f->num_betas = j.at("num_betas").get<int>();
-  f->fit_offsets = j.at("fit_offsets").get<bool>();
-  f->subject_iterations = j.at("subject_iterations").get<int>();
-  f->frame_iterations = j.at("frame_iterations").get<int>();
-  f->min_markers = j.at("min_markers").get<int>();
-  const json& w = j.at("weights");
-  f->weights.data = w.at("data").get<double>();
-  f->weights.body_prior = w.at("body_prior").get<double>();
-  f->weights.hand_prior = w.at("hand_prior").get<double>();
-  f->weights.velocity = w.at("velocity").get<double>();
-  f->weights.spine_coupling = w.at("spine_coupling").get<double>();
-  f->weights.hold = w.at("hold").get<double>();
-  f->weights.missing_boost = w.at("missing_boost").get<double>();
-  f->weights.subject_data = w.at("subject_data").get<double>();
-  f->weights.subject_betas = w.at("subject_betas").get<double>();
-  f->weights.subject_offset = w.at("subject_offset").get<double>();
-  f->weights.subject_body_prior = w.at("subject_body_prior").get<double>();
-  f->weights.anneal = w.at("anneal").get<std::vector<double>>();
+json defaults() {
+  sh::mocap::CleanOptions c;
+  sh::mocap::FitOptions f;
+  json cfg = json::object();
+  config_fields(c, f, [&](const char* key, const auto* value) { cfg[json::json_pointer(key)] = *value; });
+  return cfg;
 }
 
 json resolved_config(const Options& o, sh::mocap::CleanOptions* c, sh::mocap::FitOptions* f) {
   json cfg = sh::io::resolve_config(defaults(), o.config, o.set);
-  try {
-    apply_config(cfg, c, f);
-  } catch (const json::exception& e) {
-    throw sh::Error(o.config.empty() ? "--set" : o.config, std::string("bad config value: ") + e.what());
-  }
+  config_fields(*c, *f, [&](const char* key, auto* value) {
+    try {
+      *value = cfg.at(json::json_pointer(key)).get<std::decay_t<decltype(*value)>>();
+    } catch (const json::exception& e) {
+      std::string dotted = key + 1;  // "/fit/weights/data" -> "fit.weights.data"
+      std::replace(dotted.begin(), dotted.end(), '/', '.');
+      throw sh::Error(o.config.empty() ? "--set" : o.config,
+                      dotted + ": " + cfg[json::json_pointer(key)].dump() + " is not a valid value (" + e.what() + ")");
+    }
+  });
   f->threads = o.threads;
   return cfg;
 }
