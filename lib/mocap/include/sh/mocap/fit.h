@@ -3,11 +3,13 @@
 //
 // Stage one (fit_subject), once per actor: the shape betas and each marker's latent offset from
 // a few frames where most markers are seen, with those frames' poses, under marker, shape,
-// offset and pose-prior terms, annealed (priors x [1, .5, .25, .125], data / the same).
+// offset and pose-prior terms, annealed (priors x [1, .5, .25, .125], data / the same); solved by
+// alternating shape-and-offsets and poses, then all of them at once at the last factor.
 // Stage two (fit_frames), per frame: root translation, global orientation, body pose (and the
 // hand pose from finger markers, or taken from the gloves), warm-started from the previous
-// frame, under marker, pose-prior and constant-velocity terms. The first frame (and any frame
-// after a lost track) starts from a rigid alignment and three passes at pose weight 10x, 5x, 1x.
+// frame, under marker, pose-prior, constant-velocity, spine-coupling and hold terms. The first
+// frame (and any frame after a lost track) starts from a rigid alignment and three passes at pose
+// weight 10x, 5x, 1x.
 //
 // Each residual is a weight times a quantity (metres for markers, radians for poses) and Ceres
 // minimises the sum of their squares, as chumpy does with MoSh's objective dictionary; so the
