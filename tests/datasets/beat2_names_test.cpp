@@ -22,6 +22,23 @@ TEST(Beat2Names, EmotionAtEveryBoundary) {
   EXPECT_EQ(emotion_from_sentence(127), motion::kUnknownEmotion);
 }
 
+TEST(Beat2Names, EmotionSentencesAreTheInverse) {
+  EXPECT_EQ(emotion_sentences(0).first, 1);
+  EXPECT_EQ(emotion_sentences(0).last, 64);
+  EXPECT_EQ(emotion_sentences(1).first, 65);
+  EXPECT_EQ(emotion_sentences(7).last, 118);
+  EXPECT_EQ(emotion_sentences(8).first, 119);
+  EXPECT_EQ(emotion_sentences(8).last, 126);
+  for (int e = 0; e <= 8; ++e) {
+    const SentenceRange r = emotion_sentences(e);
+    for (int id = r.first; id <= r.last; ++id) EXPECT_EQ(emotion_from_sentence(id), e) << id;
+    EXPECT_NE(emotion_from_sentence(r.first - 1), e);
+    EXPECT_NE(emotion_from_sentence(r.last + 1), e);
+  }
+  EXPECT_THROW(emotion_sentences(-1), std::out_of_range);
+  EXPECT_THROW(emotion_sentences(9), std::out_of_range);
+}
+
 TEST(Beat2Names, SpeechNameGivesAllFieldsAndEmotionFromSentence) {
   const auto n = parse_beat2_name("2_scott_0_103_103");
   ASSERT_TRUE(n);

@@ -1,5 +1,6 @@
 // BEAT2 file names (S_name_T_a_b) and the emotion each speech sentence was recorded with.
 #include <cstddef>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,13 @@ std::vector<std::string> split_underscores(const std::string& s) {
 }
 
 }  // namespace
+
+SentenceRange emotion_sentences(int emotion) {
+  if (emotion < 0 || emotion >= motion::kNumEmotionLabels) {
+    throw std::out_of_range("emotion " + std::to_string(emotion) + " has no sentence ids (0..8 do)");
+  }
+  return {emotion == 0 ? 1 : kLastSentence[emotion - 1] + 1, kLastSentence[emotion]};
+}
 
 int emotion_from_sentence(int sentence_id) {
   if (sentence_id < 1) return motion::kUnknownEmotion;

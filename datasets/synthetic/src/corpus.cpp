@@ -22,10 +22,6 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 namespace {
 
-// BEAT2's sentence ranges per emotion (first, last).
-constexpr int kRange[motion::kNumEmotions][2] = {{1, 64}, {65, 72}, {73, 80}, {81, 86},
-                                                 {87, 94}, {95, 102}, {103, 110}, {111, 118}};
-
 std::string fmt(double x) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.4f", x);
@@ -115,9 +111,10 @@ std::vector<ClipSpec> plan_corpus(const CorpusOptions& o) {
     const int per_speaker = (n + S - 1) / S;
     while (static_cast<int>(sentence_of.size()) < per_speaker) {
       for (int tries = 0; tries < motion::kNumEmotions; ++tries, e = (e + 1) % motion::kNumEmotions) {
-        if (kRange[e][0] + used[e] <= kRange[e][1]) break;
+        const datasets::SentenceRange r = datasets::emotion_sentences(e);
+        if (r.first + used[e] <= r.last) break;
       }
-      sentence_of.push_back(kRange[e][0] + used[e]++);
+      sentence_of.push_back(datasets::emotion_sentences(e).first + used[e]++);
       e = (e + 1) % motion::kNumEmotions;
     }
   }

@@ -16,14 +16,6 @@
 #include "sh/motion/resample.h"
 
 namespace sh::mocap {
-namespace {
-
-// First sentence id of each emotion's range in BEAT2 (and ours for enthusiasm), and its size.
-constexpr int kFirstSentence[motion::kNumEmotionLabels] = {1, 65, 73, 81, 87, 95, 103, 111, 119};
-constexpr int kLastSentence[motion::kNumEmotionLabels] = {64, 72, 80, 86, 94, 102, 110, 118, 126};
-
-}  // namespace
-
 std::string take_id(const TakeLabels& labels) {
   if (labels.emotion < 0 || labels.emotion >= motion::kNumEmotionLabels) {
     throw std::invalid_argument("take emotion " + std::to_string(labels.emotion) + " is outside 0..8");
@@ -34,9 +26,8 @@ std::string take_id(const TakeLabels& labels) {
   if (labels.speaker < 1 || labels.take < 0 || labels.recording_type < 0) {
     throw std::invalid_argument("speaker must be >= 1, take and recording type >= 0");
   }
-  const int first = kFirstSentence[labels.emotion];
-  const int span = kLastSentence[labels.emotion] - first + 1;
-  const int sentence = first + labels.take % span;
+  const datasets::SentenceRange range = datasets::emotion_sentences(labels.emotion);
+  const int sentence = range.first + labels.take % (range.last - range.first + 1);
   return std::to_string(labels.speaker) + "_" + labels.speaker_name + "_" + std::to_string(labels.recording_type) +
          "_" + std::to_string(sentence) + "_" + std::to_string(sentence);
 }

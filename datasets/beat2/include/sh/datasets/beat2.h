@@ -33,6 +33,11 @@ struct Beat2Name {
 // 103-110 fear, 111-118 disgust; then ours, 119-126 enthusiasm (AffectMoCap, motion/emotions.h);
 // -1 outside 1-126.
 int emotion_from_sentence(int sentence_id);
+// The sentence ids of an emotion (0..8), first and last: its inverse. std::out_of_range outside.
+struct SentenceRange {
+  int first = 0, last = 0;
+};
+SentenceRange emotion_sentences(int emotion);
 // nullopt if the stem is not of the form S_name_T_a_b.
 std::optional<Beat2Name> parse_beat2_name(const std::string& stem);
 
