@@ -212,13 +212,8 @@ io::MarkerTrajectories resample_markers(const io::MarkerTrajectories& trajectori
   check_rate(rate_hz, "resample_markers (target)");
   check_rate(trajectories.rate_hz, "resample_markers (input)");
   check_shape(trajectories, "resample_markers");
-  // Field by field: copying the whole struct would copy the positions only to replace them.
-  io::MarkerTrajectories out;
-  out.labels = trajectories.labels;
-  out.descriptions = trajectories.descriptions;
-  out.first_frame = trajectories.first_frame;
-  out.source_units = trajectories.source_units;
-  out.up_axis = trajectories.up_axis;
+  // The metadata alone: copying the whole struct would copy the positions only to replace them.
+  io::MarkerTrajectories out = io::frames_of(trajectories, 0, 0);
   out.rate_hz = rate_hz;
   const int frames = trajectories.num_frames();
   const double step = trajectories.rate_hz / rate_hz;  // input frames per output frame

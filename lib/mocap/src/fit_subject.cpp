@@ -46,11 +46,7 @@ std::vector<int> pick_frames(const MatchedMarkers& mm, const io::MarkerTrajector
   return picked;
 }
 
-io::MarkerTrajectories one_frame(const io::MarkerTrajectories& markers, int t) {
-  io::MarkerTrajectories f = markers;
-  f.positions = markers.positions.row(t);
-  return f;
-}
+io::MarkerTrajectories one_frame(const io::MarkerTrajectories& markers, int t) { return io::frames_of(markers, t, 1); }
 
 }  // namespace
 

@@ -19,12 +19,6 @@ namespace {
 
 constexpr int kWarmUp = 15;  // frames fitted before a block's first kept frame
 
-io::MarkerTrajectories rows(const io::MarkerTrajectories& m, int begin, int end) {
-  io::MarkerTrajectories r = m;
-  r.positions = m.positions.middleRows(begin, end - begin);
-  return r;
-}
-
 motion::RowMatrixXd matrix_of(const io::NpzFile& npz, const std::string& key, int rows, int cols, const fs::path& path) {
   const motion::RowMatrixXd m = npz.at(key).to_matrix();
   if (m.rows() != rows || m.cols() != cols) {
@@ -100,7 +94,7 @@ FrameFits fit_frames_resumable(const body::BodyModel& model, const SubjectFit& s
       const int begin = std::max(0, first - kWarmUp);
       motion::RowMatrixXd gloves;
       if (glove_hands) gloves = glove_hands->middleRows(begin, end - begin);
-      const FrameFits f = fit_frames(model, subject, rows(markers, begin, end), options, glove_hands ? &gloves : nullptr,
+      const FrameFits f = fit_frames(model, subject, io::frames_of(markers, begin, end - begin), options, glove_hands ? &gloves : nullptr,
                                      [&](int done, int) {
                                        if (progress) progress(std::max(0, begin + done - (first - begin)), T);
                                      });

@@ -40,4 +40,9 @@ struct MarkerTrajectories {
   int find(const std::string& label) const;
 };
 
+// Frames [begin, begin + count) of a capture with all its labels and metadata, copying only
+// those rows (count 0: the metadata alone, for a caller that fills positions itself).
+// std::out_of_range when the range is not inside the capture.
+MarkerTrajectories frames_of(const MarkerTrajectories& markers, int begin, int count);
+
 }  // namespace sh::io
