@@ -101,6 +101,7 @@ TEST(Fit, InterruptedFitsResumeFromTheirBlocks) {
   std::filesystem::remove(dir / "frames_120.npz");
   const SubjectFit again = fit_subject_resumable(body, builtin_layout("motive-baseline"), truth.markers, options, dir);
   EXPECT_LT((again.betas - subject.betas).norm(), 1e-12);
+  EXPECT_EQ(again.ignored_labels, subject.ignored_labels);
   ResumeStats second;
   const FrameFits resumed = fit_frames_resumable(body, again, truth.markers, options, nullptr, dir, 60, {}, &second);
   EXPECT_EQ(second.blocks_loaded, 3);

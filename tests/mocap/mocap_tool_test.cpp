@@ -92,6 +92,8 @@ TEST(MocapTool, TheViconUpperLimbCaptureFitsWithItsLayoutFile) {
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   const json take = json::parse(sh::read_file(dir / "r.json"))["outputs"]["takes"][0];
   EXPECT_EQ(take["per_marker"].size(), 43u);  // the subject's markers; the 8 box markers are not the body's
+  ASSERT_EQ(take["ignored_labels"].size(), 8u);
+  for (const auto& label : take["ignored_labels"]) EXPECT_EQ(label.get<std::string>().rfind("boite:", 0), 0u) << label;
   EXPECT_EQ(take["per_frame_rms_mm"].size(), 174u);  // 580 frames at 100 Hz -> 30 fps
   EXPECT_LT(take["rms_mm"].get<double>(), 20.0);
 }

@@ -306,6 +306,7 @@ json fit_one(const Options& o, const fs::path& path, const sh::body::BodyModel& 
               1e3 * fits.rms_m, 1e3 * subject.rms_m, npz.c_str());
   entry.update({{"take", clip.id}, {"npz", npz.string()}, {"betas", std::vector<double>(subject.betas.data(), subject.betas.data() + subject.betas.size())},
                 {"subject_frames", subject.frames}, {"subject_rms_mm", 1e3 * subject.rms_m},
+                {"ignored_labels", subject.ignored_labels},
                 {"rms_mm", 1e3 * fits.rms_m}, {"fit_seconds", fits.seconds},
                 {"frames_per_second", fits.poses.rows() / fits.seconds}, {"unfitted_frames", fits.unfitted_frames.size()},
                 {"per_marker", per_marker}, {"per_frame_rms_mm", per_frame}, {"speech_offset_s", offset},

@@ -59,6 +59,7 @@ SubjectFit fit_subject(const body::BodyModel& model, const MarkerLayout& layout,
   const FitWeights& w = options.weights;
 
   SubjectFit out;
+  out.ignored_labels = mm.unknown_labels;
   out.frames = pick_frames(mm, markers, options.subject_frames, options.seed, options.min_markers);
   out.betas = Eigen::VectorXd::Zero(nb);
 

@@ -43,6 +43,7 @@ SubjectFit fit_subject_resumable(const body::BodyModel& model, const MarkerLayou
                                                   static_cast<Eigen::Index>(j.at("betas").size()));
       s.frames = j.at("frames").get<std::vector<int>>();
       s.rms_m = j.at("rms_m").get<double>();
+      s.ignored_labels = j.at("ignored_labels").get<std::vector<std::string>>();
       if (j.at("capture_frames").get<int>() != markers.num_frames()) {
         throw Error(meta.string(), "was fitted on a capture of " + j.at("capture_frames").dump() + " frames, this one has " +
                                        std::to_string(markers.num_frames()) + " (remove the folder to start over)");
@@ -58,6 +59,7 @@ SubjectFit fit_subject_resumable(const body::BodyModel& model, const MarkerLayou
   io::write_json(meta, {{"betas", std::vector<double>(s.betas.data(), s.betas.data() + s.betas.size())},
                         {"frames", s.frames},
                         {"rms_m", s.rms_m},
+                        {"ignored_labels", s.ignored_labels},
                         {"capture_frames", markers.num_frames()}});
   return s;
 }

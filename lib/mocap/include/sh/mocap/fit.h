@@ -85,6 +85,7 @@ struct SubjectFit {
   std::vector<int> frames;       // capture frames used
   double rms_m = 0.0;            // marker RMS over those frames at the end
   int iterations = 0;
+  std::vector<std::string> ignored_labels;  // capture labels the layout lacks
 };
 SubjectFit fit_subject(const body::BodyModel& model, const MarkerLayout& layout,
                        const io::MarkerTrajectories& markers, const FitOptions& options = {});
