@@ -222,10 +222,10 @@ int run_clean(const Options& o) {
 
 // One capture through cleaning and fitting into a take; returns its report entry.
 json fit_one(const Options& o, const fs::path& path, const sh::body::BodyModel& body,
-             const sh::mocap::CleanOptions& clean, const sh::mocap::FitOptions& fit, sh::mocap::TakeLabels labels) {
+             const sh::mocap::MarkerLayout& layout, const sh::mocap::CleanOptions& clean,
+             const sh::mocap::FitOptions& fit, sh::mocap::TakeLabels labels) {
   std::optional<double> start;
   sh::io::MarkerTrajectories m = read_markers(path, false, &start);
-  const sh::mocap::MarkerLayout layout = sh::mocap::load_layout(o.layout);
   json entry = {{"capture", path.string()}, {"markers", m.num_markers()}, {"frames", m.num_frames()},
                 {"rate_hz", m.rate_hz}};
   const auto now = [] { return std::chrono::steady_clock::now(); };
@@ -326,6 +326,7 @@ int run_fit(const Options& o) {
   labels.take = o.take;
   sh::mocap::take_id(labels);  // refuse bad labels before any work
   const sh::body::BodyModel body = sh::body::load_body(o.body);
+  const sh::mocap::MarkerLayout layout = sh::mocap::load_layout(o.layout);  // once for the batch
   const std::vector<fs::path> files = expand(o.inputs, {".c3d", ".csv"});
   if (files.size() > 1 && !o.audio.empty()) throw sh::Error("--audio", "one speech file serves one capture, not a folder");
   sh::Report report("mocap fit");
@@ -340,7 +341,7 @@ int run_fit(const Options& o) {
       takes.push_back({{"capture", files[i].string()}, {"skipped", done.string()}});
       continue;
     }
-    takes.push_back(fit_one(o, files[i], body, clean, fit, l));
+    takes.push_back(fit_one(o, files[i], body, layout, clean, fit, l));
   }
   report.outputs()["takes"] = takes;
   if (!o.report.empty()) report.write(o.report);

@@ -98,7 +98,8 @@ FrameFits fit_frames_resumable(const body::BodyModel& model, const SubjectFit& s
       if (glove_hands) gloves = glove_hands->middleRows(begin, end - begin);
       const FrameFits f = fit_frames(model, subject, io::frames_of(markers, begin, end - begin), options, glove_hands ? &gloves : nullptr,
                                      [&](int done, int) {
-                                       if (progress) progress(std::max(0, begin + done - (first - begin)), T);
+                                       // The warm-up frames were counted with the block before.
+                                       if (progress) progress(std::max(first, begin + done), T);
                                      });
       const int skip = first - begin;
       poses = f.poses.bottomRows(end - first);
