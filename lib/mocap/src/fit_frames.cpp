@@ -299,7 +299,6 @@ FrameFits fit_frames(const body::BodyModel& model, const SubjectFit& subject, co
   out.residual = motion::RowMatrixXd::Constant(T, M, std::nan(""));
   double sq = 0.0;
   long count = 0;
-  body::BodyState state;
   for (int t = 0; t < T; ++t) {
     if (!fitted[static_cast<size_t>(t)]) {
       out.unfitted_frames.push_back(t);
@@ -312,14 +311,15 @@ FrameFits fit_frames(const body::BodyModel& model, const SubjectFit& subject, co
     out.trans.row(t) = x.segment(0, 3).transpose();
     out.poses.block(t, 0, 1, 3 + kBodyPose) = x.segment(3, 3 + kBodyPose).transpose();
     out.poses.block(t, 3 * kHandBegin, 1, kHandPose) = x.segment(6 + kBodyPose, kHandPose).transpose();
-    body::forward_kinematics(model, subject.betas, out.poses.row(t).transpose(), out.trans.row(t).transpose(), &state);
+  }
+  // Residuals of the fitted frames, with the markers placed as layout.h places them.
+  const motion::RowMatrixXd placed = marker_positions(model, subject.betas, shaped.layout, out.poses, out.trans);
+  for (int t = 0; t < T; ++t) {
+    if (!fitted[static_cast<size_t>(t)]) continue;
     for (int m = 0; m < M; ++m) {
       const int c = shaped.capture_index[static_cast<size_t>(m)];
       if (!markers.valid(t, c)) continue;
-      const int j = shaped.layout.joint[static_cast<size_t>(m)];
-      const Eigen::Vector3d p = state.global_rot[static_cast<size_t>(j)] * shaped.layout.offset[static_cast<size_t>(m)] +
-                                state.joints.row(j).transpose();
-      const double d = (p - markers.at(t, c)).norm();
+      const double d = (placed.block<1, 3>(t, 3 * m).transpose() - markers.at(t, c)).norm();
       out.residual(t, m) = d;
       sq += d * d;
       ++count;
