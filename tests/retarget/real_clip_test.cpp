@@ -10,6 +10,7 @@
 #include "real_clip.h"
 #include "sh/motion/resample.h"
 #include "sh/motion/rotation.h"
+#include "sh/retarget/human.h"
 #include "sh/robot/kinematics.h"
 #include "sh/robot/load.h"
 
@@ -243,12 +244,119 @@ TEST(RealClip, FacesForwardAndStartsAndEndsStanding) {
   EXPECT_LT(std::abs(std::atan2(s, c)), 0.5);
   // First frame: the standing pose; last frame: back to it (transitions at the speech ends).
   const auto& cfg = rc->config;
-  Eigen::VectorXd stand = Eigen::VectorXd::Zero(29);
-  for (const auto& [name, v] : cfg.standing_pose) stand[g1().joint_index(name)] = v;
+  const Eigen::VectorXd stand = sh::retarget::standing_joints(g1(), cfg);  // "g1_default"
+  EXPECT_EQ(stand, sh::robot::g1_default_pose(g1()));
   EXPECT_LE((m.frames.front().dof_pos - stand).cwiseAbs().maxCoeff(), 1e-12);
   EXPECT_LE((m.frames.back().dof_pos - stand).cwiseAbs().maxCoeff(), 1e-2);
   // Half a second in, the motion itself (not the standing pose) is playing.
   EXPECT_GT((m.frames[40].dof_pos - stand).cwiseAbs().maxCoeff(), 0.05);
+}
+
+// ---- Heading / origin canonicalisation (input_frame.canonicalize) and the standing pose.
+
+struct RootAt {
+  int frame;
+  double x, y, z, qw, qx, qy, qz;
+};
+// Output frames of the whole clip before canonicalisation existed (the retargeter of
+// 2026-12, i.e. input_frame.canonicalize false and the old standing pose, unitree_rl_gym's
+// legs): the clip's own world heading and origin (x 0.9 h / 1.8).
+constexpr RootAt kRootBefore[] = {
+    {0, -0.310366572, 0.171336638, 0.784611327, 0.999831876, 0.0, 0.0, -0.018336317},
+    {1, -0.310366378, 0.171336657, 0.784728485, 0.999831685, -0.000168831, -0.000216860, -0.018344652},
+    {40, -0.311648386, 0.163795117, 0.798542577, 0.997025652, -0.044549120, -0.062331328, -0.008368437},
+    {1000, 0.212334729, -0.095671509, 0.805308556, 0.989594928, -0.029158502, -0.086226950, 0.111429682},
+    {3175, -0.196912316, 0.121788396, 0.790242778, 0.991553465, -0.061450427, -0.099225964, -0.056566590},
+    {3225, -0.196912316, 0.121788396, 0.784611327, 0.998692053, 0.0, 0.0, -0.051129093},
+};
+// The same frames with the defaults: canonicalised (the first frame's pelvis over the origin,
+// facing +X) and the G1 default standing pose (knees 0.669: the standing frames 0 and 3225
+// stand 2.7 cm lower; the motion's frames 40 .. 3175 keep their heights exactly).
+constexpr RootAt kRootNow[] = {
+    {0, -0.005463588, 0.000067207, 0.757501583, 0.999999051, 0.0, 0.0, 0.001377593},
+    {1, -0.005463395, 0.000067233, 0.757890726, 0.999999025, -0.000164523, -0.000220146, 0.001369257},
+    {40, -0.006447121, -0.007518982, 0.798542577, 0.996996869, -0.043311684, -0.063197442, 0.011288216},
+    {1000, 0.527356810, -0.246128698, 0.805308556, 0.987205930, -0.027452986, -0.086785014, 0.130916567},
+    {3175, 0.109855660, -0.044970195, 0.790242778, 0.992475908, -0.059482378, -0.100418094, -0.037008448},
+    {3225, 0.109855660, -0.044970195, 0.757501583, 0.999505915, 0.0, 0.0, -0.031431280},
+};
+
+void expect_root(const RobotMotion& m, const RootAt& g, const char* what) {
+  ASSERT_LT(g.frame, m.size());
+  const auto& f = m.frames[g.frame];
+  const double tol = 1e-8;  // the numbers have 9 decimals
+  EXPECT_NEAR(f.root_pos.x(), g.x, tol) << what << " frame " << g.frame;
+  EXPECT_NEAR(f.root_pos.y(), g.y, tol) << what << " frame " << g.frame;
+  EXPECT_NEAR(f.root_pos.z(), g.z, tol) << what << " frame " << g.frame;
+  EXPECT_NEAR(f.root_rot[0], g.qw, tol) << what << " frame " << g.frame;
+  EXPECT_NEAR(f.root_rot[1], g.qx, tol) << what << " frame " << g.frame;
+  EXPECT_NEAR(f.root_rot[2], g.qy, tol) << what << " frame " << g.frame;
+  EXPECT_NEAR(f.root_rot[3], g.qz, tol) << what << " frame " << g.frame;
+}
+
+double heading(const sh::motion::Quat& q) {
+  const Eigen::Matrix3d R = sh::motion::quat_to_matrix(q);
+  return std::atan2(R(1, 0), R(0, 0));
+}
+
+TEST(RealClip, StartsAtTheOriginFacingX) {
+  SH_REQUIRE_REAL_CLIP(rc);
+  ASSERT_TRUE(rc->config.canonicalize);
+  const RobotMotion& m = rc->whole.motion;
+  const auto& f0 = m.frames.front();
+  std::printf("first output frame: root (%.4f, %.4f, %.4f) m, heading %.4f rad\n", f0.root_pos.x(), f0.root_pos.y(),
+              f0.root_pos.z(), heading(f0.root_rot));
+  // The standing pose under the first smoothed frame: within the IK's pelvis residual and the
+  // first 80 ms of motion of the origin.
+  EXPECT_LE(f0.root_pos.head<2>().norm(), 0.01);
+  EXPECT_LE(std::abs(heading(f0.root_rot)), 0.01);
+  const auto& ik0 = rc->whole.ik.front().pose;
+  EXPECT_LE(ik0.base_pos.head<2>().norm(), 0.01);
+  EXPECT_LE(std::abs(heading(ik0.base_quat)), 0.01);
+  for (const RootAt& g : kRootNow) expect_root(m, g, "defaults");
+}
+
+TEST(RealClip, CanonicalisationOffGivesThePreviousRoot) {
+  SH_REQUIRE_REAL_CLIP(rc);
+  // 700 input frames: output frames 0 .. 1150 equal the whole clip's (4 frames of look-ahead).
+  const auto cfg = sh::retarget::load_config(
+      {}, {"input_frame.canonicalize=false",
+           R"(output.standing_pose={"left_hip_pitch_joint": -0.1, "right_hip_pitch_joint": -0.1,
+               "left_knee_joint": 0.3, "right_knee_joint": 0.3,
+               "left_ankle_pitch_joint": -0.2, "right_ankle_pitch_joint": -0.2,
+               "left_shoulder_pitch_joint": 0.2, "right_shoulder_pitch_joint": 0.2,
+               "left_shoulder_roll_joint": 0.2, "right_shoulder_roll_joint": -0.2,
+               "left_elbow_joint": 0.6, "right_elbow_joint": 0.6})"});
+  const auto r = sh::retarget::retarget_clip(g1(), sh::body::standin_body(), rc->clip.betas,
+                                             rc->clip.poses.topRows(700), rc->clip.trans.topRows(700), 30, cfg);
+  for (const RootAt& g : kRootBefore) {
+    if (g.frame <= 1100) expect_root(r.motion, g, "canonicalize off, old standing pose");
+  }
+}
+
+TEST(RealClip, CanonicalisationMovesTheRootRigidlyAndNoJoint) {
+  SH_REQUIRE_REAL_CLIP(rc);
+  const auto off_cfg = sh::retarget::load_config({}, {"input_frame.canonicalize=false"});
+  const auto off = sh::retarget::retarget_clip(g1(), sh::body::standin_body(), rc->clip.betas,
+                                               rc->clip.poses.topRows(700), rc->clip.trans.topRows(700), 30, off_cfg);
+  // The transform the retargeter took from the clip's first frame.
+  sh::retarget::HumanTargets ht(sh::body::standin_body(), rc->clip.betas, rc->config);
+  const double yaw = ht.canonicalize_from(rc->clip.poses.row(0).data(), rc->clip.trans.row(0).transpose());
+  const Eigen::Vector3d o = ht.canonical_origin() * (0.9 * ht.ratio());  // the pelvis scale 0.9
+  std::printf("canonical transform: heading %.4f rad removed, origin (%.4f, %.4f) m (scaled)\n", yaw, o.x(), o.y());
+  const Eigen::Matrix3d Rz = Eigen::AngleAxisd(-yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  double dj = 0, dp = 0, dr = 0;
+  for (int t = 0; t <= 1100; ++t) {
+    const auto& a = rc->whole.motion.frames[t];
+    const auto& b = off.motion.frames[t];
+    dj = std::max(dj, (a.dof_pos - b.dof_pos).cwiseAbs().maxCoeff());
+    dp = std::max(dp, (a.root_pos - Rz * (b.root_pos - o)).cwiseAbs().maxCoeff());
+    dr = std::max(dr, (sh::motion::quat_to_matrix(a.root_rot) - Rz * sh::motion::quat_to_matrix(b.root_rot)).cwiseAbs().maxCoeff());
+  }
+  std::printf("canonicalised vs not, output frames 0..1100: joints %.2g rad, root %.2g m, root rotation %.2g\n", dj, dp, dr);
+  EXPECT_LE(dj, 1e-9);
+  EXPECT_LE(dp, 1e-9);
+  EXPECT_LE(dr, 1e-9);
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include "sh/core/error.h"
 #include "sh/io/config.h"
 #include "sh/motion/skeleton.h"
+#include "sh/robot/g1.h"
 #include "sh/robot/model.h"
 
 namespace sh::retarget {
@@ -110,7 +111,9 @@ RetargetConfig parse_config(const nlohmann::json& doc, const std::string& where)
     c.height_override = r.nonneg(h, "override", "human_height.override", 0.0);
   }
   if (doc.contains("input_frame")) {
-    c.face_x = r.flag(r.obj(doc, "input_frame"), "face_x", "input_frame.face_x", true);
+    const json& in = r.obj(doc, "input_frame");
+    c.face_x = r.flag(in, "face_x", "input_frame.face_x", true);
+    c.canonicalize = r.flag(in, "canonicalize", "input_frame.canonicalize", c.canonicalize);
   }
   if (motion::joint_index(c.human_root) < 0) r.fail("human_root", "'" + c.human_root + "' is not an SMPL-X joint");
 
@@ -253,7 +256,19 @@ RetargetConfig parse_config(const nlohmann::json& doc, const std::string& where)
       s.transition_in_s = r.nonneg(t, "in_s", "output.transitions.in_s", s.transition_in_s);
       s.transition_out_s = r.nonneg(t, "out_s", "output.transitions.out_s", s.transition_out_s);
     }
-    if (o.contains("standing_pose")) c.standing_pose = r.joint_values(o["standing_pose"], "output.standing_pose");
+    if (o.contains("standing_pose")) {
+      const json& sp = o["standing_pose"];
+      if (sp.is_string()) {
+        if (sp.get<std::string>() != "g1_default") {
+          r.fail("output.standing_pose", "must be \"g1_default\" or an object of joint name -> angle");
+        }
+        c.standing_pose_g1_default = true;
+      } else {
+        if (!sp.is_object()) r.fail("output.standing_pose", "must be \"g1_default\" or an object of joint name -> angle");
+        c.standing_pose_g1_default = false;
+        c.standing_pose = r.joint_values(sp, "output.standing_pose");
+      }
+    }
   }
   return c;
 }
@@ -285,6 +300,26 @@ double human_height(const RetargetConfig& config, const Eigen::VectorXd& betas) 
   if (config.height_override > 0) return config.height_override;
   const double b0 = betas.size() > 0 ? betas[0] : 0.0;
   return config.height_base + config.height_per_beta0 * b0;
+}
+
+Eigen::VectorXd standing_joints(const robot::RobotModel& model, const RetargetConfig& config) {
+  if (config.standing_pose_g1_default) {
+    try {
+      return robot::g1_default_pose(model);
+    } catch (const std::invalid_argument& e) {
+      throw Error("robot '" + model.name + "'", std::string("output.standing_pose \"g1_default\": ") + e.what() +
+                                                   "; give the standing pose as joint angles");
+    }
+  }
+  Eigen::VectorXd q = Eigen::VectorXd::Zero(model.nq());
+  for (const auto& [name, v] : config.standing_pose) {
+    const int j = model.joint_index(name);
+    if (j < 0) {
+      throw Error("robot '" + model.name + "'", "output.standing_pose names joint '" + name + "', which the robot has not");
+    }
+    q[j] = v;
+  }
+  return q;
 }
 
 }  // namespace sh::retarget

@@ -1,5 +1,6 @@
 #include "sh/retarget/human.h"
 
+#include <cmath>
 #include <limits>
 #include <stdexcept>
 
@@ -21,7 +22,7 @@ Eigen::Matrix3d input_rotation(bool face_x) {
 
 HumanTargets::HumanTargets(const body::BodyModel& body, const Eigen::VectorXd& betas,
                            const RetargetConfig& config)
-    : C_(input_rotation(config.face_x)), ground_(config.ground_height) {
+    : C0_(input_rotation(config.face_x)), C_(C0_), ground_(config.ground_height) {
   const motion::RowMatrixXd J = body::shaped_joints(body, betas);
   for (int j = 0; j < kUsed; ++j) {
     rest_[j] = J.row(j).transpose();
@@ -69,9 +70,40 @@ void HumanTargets::fk(const double* pose, const Eigen::Vector3d& trans, Eigen::V
   }
   for (int j = 0; j < kUsed; ++j) {
     if (!needed_[j]) continue;
-    p[j] = C_ * p[j];
+    p[j] = C_ * p[j] + shift_;
     R[j] = C_ * R[j];
   }
+}
+
+void HumanTargets::clear_canonical() {
+  C_ = C0_;
+  shift_.setZero();
+  canonical_ = false;
+  yaw_ = 0.0;
+  origin_.setZero();
+}
+
+double HumanTargets::canonicalize_from(const double* pose, const Eigen::Vector3d& trans) {
+  clear_canonical();
+  std::array<Eigen::Vector3d, kUsed> p;
+  std::array<Eigen::Matrix3d, kUsed> R;
+  fk(pose, trans, p.data(), R.data());
+  // SMPL-X's body frame: +X left, +Y up, +Z forward; in the Z-up world those are the columns
+  // of R. Heading of the forward axis on the ground; if it points (nearly) straight up or
+  // down, the left axis turned by -90 deg about Z gives it.
+  const Eigen::Matrix3d& Rr = R[root_];
+  Eigen::Vector2d h(Rr(0, 2), Rr(1, 2));
+  if (h.norm() < 1e-6) h = Eigen::Vector2d(Rr(1, 0), -Rr(0, 0));
+  yaw_ = h.norm() > 0 ? std::atan2(h.y(), h.x()) : 0.0;
+  origin_ = Eigen::Vector3d(p[root_].x(), p[root_].y(), 0.0);
+  // Rz(-psi0), written out so that the vertical row is exactly (0, 0, 1): heights untouched.
+  const double c = std::cos(yaw_), s = std::sin(yaw_);
+  Eigen::Matrix3d Rz;
+  Rz << c, s, 0, -s, c, 0, 0, 0, 1;
+  C_ = Rz * C0_;
+  shift_ = -(Rz * origin_);
+  canonical_ = true;
+  return yaw_;
 }
 
 void HumanTargets::joints_z_up(const double* pose, const Eigen::Vector3d& trans,

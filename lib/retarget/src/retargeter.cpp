@@ -104,11 +104,8 @@ Retargeter::Retargeter(const robot::RobotModel& model, const body::BodyModel& bo
     throw Error("<retarget config>", "output.floor.feet: needs at least one body when the floor is enabled");
   }
   vel_limit_ = model.velocity_limits();
-  for (const auto& [name, v] : config.standing_pose) {
-    if (model.joint_index(name) < 0) {
-      throw Error("robot '" + model.name + "'", "output.standing_pose names joint '" + name + "', which the robot has not");
-    }
-  }
+  stand_q_ = retarget::standing_joints(model, config);
+  for (int j = 0; j < model.nq(); ++j) stand_q_[j] = std::min(std::max(stand_q_[j], ik_.lower()[j]), ik_.upper()[j]);
   if (config.output.smoothing == Smoothing::kGaussian) {
     const int L = config.output.radius_frames;
     double sum = 0;
@@ -133,11 +130,7 @@ RobotFrame Retargeter::standing_pose(const RobotFrame& ref) {
   const double yaw = std::atan2(R(1, 0), R(0, 0));
   f.root_rot = Quat(std::cos(0.5 * yaw), 0, 0, std::sin(0.5 * yaw));
   if (f.root_rot[0] < 0) f.root_rot = -f.root_rot;
-  f.dof_pos = Eigen::VectorXd::Zero(model_.nq());
-  for (const auto& [name, v] : config_.standing_pose) f.dof_pos[model_.joint_index(name)] = v;
-  for (int j = 0; j < model_.nq(); ++j) {
-    f.dof_pos[j] = std::min(std::max(f.dof_pos[j], ik_.lower()[j]), ik_.upper()[j]);
-  }
+  f.dof_pos = stand_q_;
   f.root_pos = Eigen::Vector3d(ref.root_pos.x(), ref.root_pos.y(), 0.0);
   if (!feet_.empty()) {
     f.root_pos.z() = config_.output.floor_clearance - lowest_foot(f);
@@ -168,6 +161,7 @@ void Retargeter::push(const motion::RowMatrixXd& poses, const motion::RowMatrixX
   out->fps = out_fps_;
   for (Eigen::Index i = 0; i < poses.rows(); ++i) {
     const Eigen::Vector3d tr = trans.row(i).transpose();
+    if (n_in_ == 0 && config_.canonicalize) human_.canonicalize_from(poses.row(i).data(), tr);
     human_.compute(poses.row(i).data(), tr, &targets_);
     if (n_in_ == 0) pose_ = ik_.initial_pose(targets_);
     ik_.solve(targets_, &pose_, &stats_);

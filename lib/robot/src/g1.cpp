@@ -90,7 +90,45 @@ void require_map(const RobotModel& model, const Eigen::VectorXd& q, const char* 
   }
 }
 
+// SONIC's default standing pose by joint name (hardware order; g1.h).
+struct DefaultAngle {
+  const char* joint;
+  double q;
+};
+constexpr DefaultAngle kDefaultPose[kG1NumJoints] = {
+    {"left_hip_pitch_joint", -0.312},     {"left_hip_roll_joint", 0.0},
+    {"left_hip_yaw_joint", 0.0},          {"left_knee_joint", 0.669},
+    {"left_ankle_pitch_joint", -0.363},   {"left_ankle_roll_joint", 0.0},
+    {"right_hip_pitch_joint", -0.312},    {"right_hip_roll_joint", 0.0},
+    {"right_hip_yaw_joint", 0.0},         {"right_knee_joint", 0.669},
+    {"right_ankle_pitch_joint", -0.363},  {"right_ankle_roll_joint", 0.0},
+    {"waist_yaw_joint", 0.0},             {"waist_roll_joint", 0.0},
+    {"waist_pitch_joint", 0.0},
+    {"left_shoulder_pitch_joint", 0.2},   {"left_shoulder_roll_joint", 0.2},
+    {"left_shoulder_yaw_joint", 0.0},     {"left_elbow_joint", 0.6},
+    {"left_wrist_roll_joint", 0.0},       {"left_wrist_pitch_joint", 0.0},
+    {"left_wrist_yaw_joint", 0.0},
+    {"right_shoulder_pitch_joint", 0.2},  {"right_shoulder_roll_joint", -0.2},
+    {"right_shoulder_yaw_joint", 0.0},    {"right_elbow_joint", 0.6},
+    {"right_wrist_roll_joint", 0.0},      {"right_wrist_pitch_joint", 0.0},
+    {"right_wrist_yaw_joint", 0.0},
+};
+
 }  // namespace
+
+Eigen::VectorXd g1_default_pose(const RobotModel& model) {
+  Eigen::VectorXd q(model.nq());
+  for (int j = 0; j < model.nq(); ++j) {
+    const std::string& name = model.joints[j].name;
+    const DefaultAngle* found = nullptr;
+    for (const DefaultAngle& d : kDefaultPose) {
+      if (name == d.joint) found = &d;
+    }
+    if (!found) throw std::invalid_argument("joint '" + name + "' is not a G1 joint");
+    q[j] = found->q;
+  }
+  return q;
+}
 
 const RobotModel& g1_model() {
   static const RobotModel model = build_g1();  // C++11 static init is thread-safe

@@ -82,13 +82,23 @@ struct RetargetConfig {
   double height_per_beta0 = 0.1;
   double height_override = 0.0;   // > 0: use this height instead of the betas heuristic
   bool face_x = true;             // Y-up facing +Z -> Z-up facing +X (else plain Rx(+90))
+  // input_frame.canonicalize: per response (one Retargeter, i.e. one clip or one stream from
+  // its first push() to finish()), turn the human motion about the vertical so that the
+  // first frame's pelvis heading faces +X and shift it so that the first frame's pelvis is at
+  // the horizontal origin, before scaling and IK (the paper's "canonicalized by aligning its
+  // initial heading and horizontal origin"). Height untouched. See human.h.
+  bool canonicalize = true;
   std::vector<MatchEntry> match;
   std::vector<RobotFrameDef> robot_frames;
   IkSettings ik;
   // Per joint name: [lower, upper] for the IK (intersected with the model's limits).
   std::vector<std::pair<std::string, std::array<double, 2>>> ik_joint_limits;
   std::vector<std::pair<std::string, double>> robot_initial_qpos;
-  std::vector<std::pair<std::string, double>> standing_pose;  // joints not named are 0
+  // output.standing_pose: "g1_default" (robot::g1_default_pose, the controller's default_q;
+  // standing_pose_g1_default true, standing_pose empty) or explicit joint angles (joints not
+  // named are 0).
+  bool standing_pose_g1_default = true;
+  std::vector<std::pair<std::string, double>> standing_pose;
   OutputSettings output;
 };
 
@@ -111,5 +121,11 @@ BodyPoint resolve_body(const robot::RobotModel& model, const RetargetConfig& con
 
 // The human height the scale table is multiplied by (h / human_height_assumption).
 double human_height(const RetargetConfig& config, const Eigen::VectorXd& betas);
+
+// The fallback standing pose's joint angles in the model's joint order, as the config gives
+// them (before the Retargeter clamps them into the IK limits): robot::g1_default_pose(model)
+// for "g1_default", else the named angles with every other joint 0. sh::Error naming the
+// joint if the model lacks a named joint (or, for "g1_default", has a joint the G1 has not).
+Eigen::VectorXd standing_joints(const robot::RobotModel& model, const RetargetConfig& config);
 
 }  // namespace sh::retarget

@@ -1,6 +1,12 @@
 // The online retargeter: SMPL-X frames in (any chunking), G1 references at 50 Hz out.
+// One Retargeter is one response (a clip, or one generated reply streamed in chunks): its
+// first push() starts it, finish() ends it with the transition back to the standing pose.
 //
-//   human FK + targets (human.h) -> IK per input frame, warm-started (ik.h)
+//   canonicalisation (input_frame.canonicalize, default on): the response's first frame fixes
+//      a yaw about the vertical and a horizontal shift of the human motion, so that frame's
+//      pelvis is at the horizontal origin facing +X (human.h step 2b); every later frame of
+//      the response gets the same transform
+//   -> human FK + targets (human.h) -> IK per input frame, warm-started (ik.h)
 //   -> resample to output.fps (lerp root position and joints, slerp root rotation)
 //   -> smoothing: "gaussian" (centred, fixed look-ahead of radius_frames output frames; the
 //      ends repeat the first / last frame), "ema" (causal), or "none"
@@ -78,8 +84,10 @@ class Retargeter {
   void set_keep_ik_records(bool keep) { keep_ik_ = keep; }
 
   // The fallback standing pose under a reference frame: its heading and ground position, the
-  // config's standing joints, feet on the floor.
+  // config's standing joints (standing_joints(), clamped into the IK limits), feet on the floor.
   RobotFrame standing_pose(const RobotFrame& reference);
+  // The standing joints that standing_pose() uses.
+  const Eigen::VectorXd& standing_joints() const { return stand_q_; }
 
   const HumanTargets& human() const { return human_; }
   const IkSolver& ik() const { return ik_; }
@@ -106,6 +114,7 @@ class Retargeter {
   robot::RobotData data_;
   std::vector<int> feet_;
   Eigen::VectorXd vel_limit_;  // per joint, rad/s (inf when unknown)
+  Eigen::VectorXd stand_q_;    // standing joints, clamped into the IK limits
   double in_fps_, out_fps_;
   bool finished_ = false;
   bool keep_ik_ = true;

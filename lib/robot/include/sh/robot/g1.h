@@ -31,6 +31,15 @@ extern const std::array<int, kG1NumJoints> kG1IsaacLabToHardware;
 // The built-in model (built once, thread-safe).
 const RobotModel& g1_model();
 
+// The G1's default standing pose, SONIC's (robot-side.md 3.2), the one definition in the
+// toolkit: the controller's default_q (sh::control::g1_gains) and the retargeter's fallback
+// standing pose (config output.standing_pose "g1_default") both come from here. Per side:
+// hip pitch -0.312, knee 0.669, ankle pitch -0.363, shoulder pitch 0.2, shoulder roll +-0.2
+// (+ left), elbow 0.6 rad; every other joint (hip roll / yaw, ankle roll, waist, shoulder
+// yaw, wrists) 0. For a model whose joints carry the G1's 29 names (any order): the values
+// in the model's joint order. Throws std::invalid_argument naming a joint the G1 has not.
+Eigen::VectorXd g1_default_pose(const RobotModel& model);
+
 // Joint vectors between hardware order and IsaacLab order, for any model with isaaclab_index
 // (throws std::invalid_argument if it has none or the size is wrong).
 Eigen::VectorXd to_isaaclab(const RobotModel& model, const Eigen::VectorXd& q_hardware);
