@@ -1,7 +1,8 @@
 // socialhumanoid-sim: robot references executed on the G1 in MuJoCo 2.2.2 by a whole-body
 // controller, faster than real time (docs/simulation.md).
 //
-//   socialhumanoid sim --refs robot.npz [--controller builtin|onnx:FILE] [--model g1|MJCF]
+//   socialhumanoid sim --refs robot.npz [--controller tsid|baseline|onnx:FOLDER] [--model g1|MJCF]
+//                      [--physics realistic|ideal] [--latency S] [--seed N]
 //                      [--repeat N] [--gap S] [--report r.json] [--video v.mp4]
 //
 // Prints and reports tracking error per joint group (arms, waist, legs), root drift, falls,
@@ -20,6 +21,7 @@
 #include "sh/control/loop.h"
 #include "sh/control/policy.h"
 #include "sh/control/reference.h"
+#include "sh/control/tsid.h"
 #include "sh/control/wbc.h"
 #include "sh/core/error.h"
 #include "sh/core/report.h"
@@ -34,10 +36,11 @@ namespace fs = std::filesystem;
 constexpr const char* kTool = "socialhumanoid-sim";
 
 struct Options {
-  std::string refs, controller = "builtin", model = "g1", report, video;
+  std::string refs, controller = "tsid", model = "g1", report, video, physics = "realistic";
   int repeat = 1;
-  double gap = 1.0, timestep = 0.002, settle = 0.5, tail = 1.5;
-  int substeps = 1;
+  double gap = 1.0, timestep = -1, settle = 0.5, tail = 1.5, latency = 0.002;
+  int substeps = -1;
+  unsigned seed = 1;
 };
 
 int run(const Options& o) {
@@ -49,9 +52,17 @@ int run(const Options& o) {
   }
   if (o.repeat < 1) throw sh::Error("--repeat", "must be >= 1");
   if (!(o.gap >= 0)) throw sh::Error("--gap", "must be >= 0 s");
-  if (!(o.timestep > 0 && o.timestep <= 0.01)) throw sh::Error("--timestep", "must be in (0, 0.01] s");
-  if (o.substeps < 1) throw sh::Error("--substeps", "must be >= 1");
-  const double pd = o.timestep * o.substeps;
+  if (o.physics != "realistic" && o.physics != "ideal")
+    throw sh::Error("--physics", "must be realistic or ideal, not '" + o.physics + "'");
+  if (!(o.latency >= 0 && o.latency <= 0.004 + 1e-12)) throw sh::Error("--latency", "must be in [0, 0.004] s");
+  // The realistic bench steps physics and the motor PD at 1 kHz (2 steps per command period).
+  sh::sim::SimOptions sim_options =
+      o.physics == "realistic" ? sh::sim::SimOptions::realistic(o.latency, o.seed) : sh::sim::SimOptions{};
+  const double timestep = o.timestep > 0 ? o.timestep : sim_options.mjcf.timestep;
+  const int substeps = o.substeps > 0 ? o.substeps : sim_options.physics_substeps;
+  if (!(timestep > 0 && timestep <= 0.01)) throw sh::Error("--timestep", "must be in (0, 0.01] s");
+  if (substeps < 1) throw sh::Error("--substeps", "must be >= 1");
+  const double pd = timestep * substeps;
   if (std::abs(std::round(0.02 / pd) * pd - 0.02) > 1e-9)
     throw sh::Error("--timestep", "timestep x substeps must divide the 20 ms control period");
   if (!o.report.empty()) {
@@ -61,16 +72,17 @@ int run(const Options& o) {
   std::string onnx;
   if (o.controller.rfind("onnx:", 0) == 0) {
     onnx = o.controller.substr(5);
-    if (onnx.empty()) throw sh::Error("--controller", "onnx: needs a file, e.g. onnx:policy.onnx");
-  } else if (o.controller != "builtin") {
-    throw sh::Error("--controller", "unknown controller '" + o.controller + "' (builtin or onnx:FILE)");
+    if (onnx.empty())
+      throw sh::Error("--controller",
+                      "onnx: needs SONIC's policy folder (model_encoder.onnx, model_decoder.onnx), e.g. onnx:GEAR-SONIC");
+  } else if (o.controller != "tsid" && o.controller != "baseline") {
+    throw sh::Error("--controller", "unknown controller '" + o.controller + "' (tsid, baseline or onnx:FOLDER)");
   }
   if (o.model != "g1" && !fs::is_regular_file(o.model)) throw sh::Error(o.model, "no such MJCF file");
 
-  sh::sim::SimOptions sim_options;
   sim_options.model = o.model;
-  sim_options.mjcf.timestep = o.timestep;
-  sim_options.physics_substeps = o.substeps;
+  sim_options.mjcf.timestep = timestep;
+  sim_options.physics_substeps = substeps;
   sh::sim::Simulator sim(sim_options);
   const sh::control::JointGains gains = sh::control::g1_gains(sim.robot());
   const sh::control::ReferenceMotion refs = sh::control::read_reference_npz(o.refs, sim.robot(), 50.0);
@@ -81,17 +93,19 @@ int run(const Options& o) {
   run_options.settle_s = o.settle;
   run_options.tail_s = o.tail;
   std::unique_ptr<sh::control::Controller> controller;
-  if (onnx.empty()) {
+  if (o.controller == "tsid") {
+    controller = std::make_unique<sh::control::TsidController>(sim.robot(), gains);
+  } else if (o.controller == "baseline") {
     controller = std::make_unique<sh::control::WholeBodyController>(sim.robot(), gains);
   } else {
-    controller = std::make_unique<sh::control::OnnxPolicy>(onnx, sim.robot(), gains);
+    controller = std::make_unique<sh::control::SonicPolicy>(onnx, sim.robot(), gains);
     run_options.queue.window_step = sh::control::kPolicyWindowStep;
   }
 
   std::unique_ptr<sh::sim::VideoRecorder> video;
   if (!o.video.empty()) {
     video = std::make_unique<sh::sim::VideoRecorder>(sim, o.video, 480, 360, 25.0);
-    run_options.on_frame = [&](const sh::sim::Simulator& s) { video->add_frame(s); };
+    run_options.on_frame = [&] { video->add_frame(sim); };
     run_options.frame_hz = video->fps();
   }
   const sh::control::RunResult r = sh::control::run_closed_loop(sim, *controller, gains, refs, run_options);
@@ -100,9 +114,10 @@ int run(const Options& o) {
   const auto& tr = r.tracking;
   std::printf("%s: %d frames at 50 Hz (%.1f s) x %d, controller %s, model %s\n", o.refs.c_str(), refs.frames(),
               refs.frames() / 50.0, o.repeat, controller->name().c_str(), sim.robot().source.c_str());
-  std::printf("tracking RMS [rad]: arms %.4f (max %.3f), waist %.4f (max %.3f), legs %.4f (max %.3f; legs stand, not track: %.4f from the standing pose)\n",
+  std::printf("tracking RMS [rad]: arms %.4f (max %.3f), waist %.4f (max %.3f), legs %.4f (max %.3f); "
+              "pelvis height %.4f m (max %.3f)\n",
               tr.at("arms").rms, tr.at("arms").max, tr.at("waist").rms, tr.at("waist").max, tr.at("legs").rms,
-              tr.at("legs").max, r.leg_posture_rms_rad);
+              tr.at("legs").max, r.pelvis_height_rms_m, r.pelvis_height_max_m);
   std::printf("root drift %.3f m (max %.3f), lowest pelvis %.3f m, max tilt %.3f rad, falls %d%s\n", r.root_drift_m,
               r.root_drift_max_m, r.min_base_height_m, r.max_tilt_rad, r.fell ? 1 : 0,
               r.fell ? (" (at " + std::to_string(r.fall_time_s) + " s)").c_str() : "");
@@ -123,8 +138,11 @@ int run(const Options& o) {
     report.config()["controller"] = o.controller;
     report.config()["repeat"] = o.repeat;
     report.config()["gap_s"] = o.gap;
-    report.config()["timestep_s"] = o.timestep;
-    report.config()["physics_substeps"] = o.substeps;
+    report.config()["physics"] = o.physics;
+    report.config()["latency_s"] = sim_options.realism.latency_s;
+    report.config()["seed"] = o.seed;
+    report.config()["timestep_s"] = timestep;
+    report.config()["physics_substeps"] = substeps;
     report.config()["pd_rate_hz"] = 1.0 / pd;
     report.config()["control_rate_hz"] = 50.0;
     report.config()["window"] = run_options.queue.window;
@@ -153,12 +171,21 @@ int main(int argc, char** argv) {
   CLI::App app{"Run robot references on the G1 in MuJoCo with a whole-body controller and report how they track"};
   Options o;
   app.add_option("--refs", o.refs, "robot reference npz (socialhumanoid retarget output)")->required();
-  app.add_option("--controller", o.controller, "builtin, or onnx:FILE (a tracking policy, docs/simulation.md)")->capture_default_str();
+  app.add_option("--controller", o.controller,
+                 "tsid (the whole-body tracker), baseline (the arms-only balance controller), "
+                 "or onnx:FOLDER (SONIC's encoder/decoder pair: model_encoder.onnx + model_decoder.onnx, docs/simulation.md)")
+      ->capture_default_str();
+  app.add_option("--physics", o.physics,
+                 "realistic (joint friction, four-point feet, IMU noise, latency; 1 kHz physics) or ideal")
+      ->capture_default_str();
+  app.add_option("--latency", o.latency, "sensor-to-command latency of the realistic bench [s], 0-0.004")
+      ->capture_default_str();
+  app.add_option("--seed", o.seed, "seed of the realistic bench's noise")->capture_default_str();
   app.add_option("--model", o.model, "g1 (built-in description) or the official MJCF file")->capture_default_str();
   app.add_option("--repeat", o.repeat, "play the references this many times back to back")->capture_default_str();
   app.add_option("--gap", o.gap, "seconds at the default pose between repeats")->capture_default_str();
-  app.add_option("--timestep", o.timestep, "physics step [s]")->capture_default_str();
-  app.add_option("--substeps", o.substeps, "physics steps per PD period")->capture_default_str();
+  app.add_option("--timestep", o.timestep, "physics step [s] (default: 0.001 realistic, 0.002 ideal)");
+  app.add_option("--substeps", o.substeps, "physics steps per PD period (default: 2 realistic, 1 ideal)");
   app.add_option("--settle", o.settle, "seconds standing before the references start")->capture_default_str();
   app.add_option("--tail", o.tail, "seconds after the references end")->capture_default_str();
   app.add_option("--report", o.report, "JSON report");

@@ -1,7 +1,11 @@
 // MJCF text for MuJoCo 2.2.2 from a RobotModel, and the official file adapted.
 #include "sh/sim/mjcf.h"
 
+#include <mujoco/mujoco.h>
+
 #include <cmath>
+#include <cstring>
+#include <memory>
 #include <cstdio>
 #include <sstream>
 #include <stdexcept>
@@ -98,6 +102,22 @@ void write_body(const robot::RobotModel& m, int b, const std::vector<std::vector
 }
 
 }  // namespace
+
+// 2.2.2 has no load-from-string: the text goes through a virtual file system.
+mjModel* load_mjcf_text(const std::string& text, const std::string& what) {
+  auto vfs = std::make_unique<mjVFS>();  // ~ 2 MB of fixed arrays: never on the stack
+  mj_defaultVFS(vfs.get());
+  const char* name = "sh_sim_model.xml";
+  if (mj_makeEmptyFileVFS(vfs.get(), name, static_cast<int>(text.size())) != 0)
+    throw sh::Error(what, "cannot place the model text in MuJoCo's VFS");
+  const int idx = mj_findFileVFS(vfs.get(), name);
+  std::memcpy(vfs->filedata[idx], text.data(), text.size());
+  char err[1000] = {0};
+  mjModel* m = mj_loadXML(name, vfs.get(), err, sizeof err);
+  mj_deleteVFS(vfs.get());
+  if (!m) throw sh::Error(what, std::string("MuJoCo 2.2.2 rejects the model: ") + err);
+  return m;
+}
 
 std::string mjcf_from_model(const robot::RobotModel& model, const MjcfOptions& options) {
   if (model.bodies.empty()) throw std::invalid_argument("robot model has no bodies");

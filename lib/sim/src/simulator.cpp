@@ -17,22 +17,6 @@
 namespace sh::sim {
 namespace {
 
-// 2.2.2 has no load-from-string: the text goes through a virtual file system.
-mjModel* load_text(const std::string& text, const std::string& what) {
-  auto vfs = std::make_unique<mjVFS>();  // ~ 2 MB of fixed arrays: never on the stack
-  mj_defaultVFS(vfs.get());
-  const char* name = "sh_sim_model.xml";
-  if (mj_makeEmptyFileVFS(vfs.get(), name, static_cast<int>(text.size())) != 0)
-    throw sh::Error(what, "cannot place the model text in MuJoCo's VFS");
-  const int idx = mj_findFileVFS(vfs.get(), name);
-  std::memcpy(vfs->filedata[idx], text.data(), text.size());
-  char err[1000] = {0};
-  mjModel* m = mj_loadXML(name, vfs.get(), err, sizeof err);
-  mj_deleteVFS(vfs.get());
-  if (!m) throw sh::Error(what, std::string("MuJoCo 2.2.2 rejects the model: ") + err);
-  return m;
-}
-
 robot::RobotModel load_robot_model(const SimOptions& o) {
   if (o.model == "g1" || o.model == "unitree_g1" || o.model == "g1_29dof") return robot::g1_model();
   robot::RobotModel m = robot::load_mjcf(o.model);
@@ -42,6 +26,8 @@ robot::RobotModel load_robot_model(const SimOptions& o) {
     const int k = g1.joint_index(j.name);
     if (j.armature <= 0 && k >= 0) j.armature = g1.joints[k].armature;
     if (!std::isfinite(j.effort_limit) && k >= 0) j.effort_limit = g1.joints[k].effort_limit;
+    // Velocity limits live in the URDF only; the built-in model carries them.
+    if (!std::isfinite(j.velocity_limit) && k >= 0) j.velocity_limit = g1.joints[k].velocity_limit;
   }
   return m;
 }
@@ -76,7 +62,34 @@ double lowest_point(const mjModel* m, const mjData* d) {
   return low;
 }
 
+// A small rotation (axis-angle, each component ~ N(0, sigma)) as a w x y z quaternion.
+Eigen::Vector4d small_rotation(std::mt19937& rng, double sigma) {
+  std::normal_distribution<double> n(0.0, sigma);
+  const Eigen::Vector3d v(n(rng), n(rng), n(rng));
+  const double a = v.norm();
+  if (a < 1e-12) return Eigen::Vector4d(1, 0, 0, 0);
+  const Eigen::Vector3d u = v / a * std::sin(a / 2);
+  return Eigen::Vector4d(std::cos(a / 2), u.x(), u.y(), u.z());
+}
+
+bool is_wrist(const std::string& joint) { return joint.find("wrist") != std::string::npos; }
+
 }  // namespace
+
+SimOptions SimOptions::realistic(double latency_s, unsigned seed) {
+  SimOptions o;
+  o.mjcf.timestep = 0.001;
+  o.physics_substeps = 2;
+  o.realism.joint_friction = 0.2;
+  o.realism.wrist_friction = 0.1;
+  o.realism.point_feet = true;
+  o.realism.gyro_noise = 5e-3;
+  o.realism.orientation_noise = 2e-3;
+  o.realism.acc_noise = 1e-2;
+  o.realism.latency_s = latency_s;
+  o.realism.seed = seed;
+  return o;
+}
 
 Simulator::Simulator(const SimOptions& options) : options_(options) {
   if (options.physics_substeps < 1) throw std::invalid_argument("physics_substeps must be >= 1");
@@ -85,7 +98,7 @@ Simulator::Simulator(const SimOptions& options) : options_(options) {
   robot_ = load_robot_model(options);
   const bool builtin = robot_.source == "built-in";
   const std::string text = builtin ? mjcf_from_model(robot_, options.mjcf) : adapt_official_mjcf(options.model, options.mjcf);
-  m_ = load_text(text, builtin ? std::string("built-in g1") : options.model);
+  m_ = load_mjcf_text(text, builtin ? std::string("built-in g1") : options.model);
   m_->opt.timestep = options.mjcf.timestep;
   m_->opt.integrator = mjINT_EULER;
   d_ = mj_makeData(m_);
@@ -101,6 +114,8 @@ Simulator::Simulator(const SimOptions& options) : options_(options) {
     // Armature and passive damping set here for both paths (the official file has neither).
     m_->dof_armature[dof_adr_[j]] = robot_.joints[j].armature;
     m_->dof_damping[dof_adr_[j]] = robot_.joints[j].damping + options.mjcf.joint_damping;
+    const Realism& r = options.realism;
+    m_->dof_frictionloss[dof_adr_[j]] = is_wrist(robot_.joints[j].name) ? r.wrist_friction : r.joint_friction;
   }
   if (m_->nq != 7 + n || m_->jnt_type[0] != mjJNT_FREE)
     throw sh::Error(options.model, "expected a floating base (free joint first) and " + std::to_string(n) + " hinges");
@@ -114,6 +129,7 @@ Simulator::Simulator(const SimOptions& options) : options_(options) {
       m_->geom_conaffinity[g] = 0;
     }
   }
+  apply_realism();
   imu_site_ = mj_name2id(m_, mjOBJ_SITE, "imu_in_pelvis");
   tau_ = Eigen::VectorXd::Zero(n);
   Eigen::VectorXd q0 = Eigen::VectorXd::Zero(n);
@@ -123,6 +139,42 @@ Simulator::Simulator(const SimOptions& options) : options_(options) {
 Simulator::~Simulator() {
   if (d_) mj_deleteData(d_);
   if (m_) mj_deleteModel(m_);
+}
+
+void Simulator::apply_realism() {
+  const Realism& r = options_.realism;
+  if (!(r.joint_friction >= 0 && r.wrist_friction >= 0)) throw std::invalid_argument("joint friction must be >= 0");
+  if (!(r.gyro_noise >= 0 && r.orientation_noise >= 0 && r.acc_noise >= 0))
+    throw std::invalid_argument("IMU noise must be >= 0");
+  if (!(r.latency_s >= 0 && r.latency_s <= 0.1)) throw std::invalid_argument("latency must be in [0, 0.1] s");
+  if (!(r.mass_scale > 0 && r.mass_spread >= 0 && r.mass_spread < 1))
+    throw std::invalid_argument("mass_scale must be > 0 and mass_spread in [0, 1)");
+  if (!(r.friction_scale > 0 && r.friction_spread >= 0 && r.friction_spread < 1))
+    throw std::invalid_argument("friction_scale must be > 0 and friction_spread in [0, 1)");
+  rng_.seed(r.seed);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  for (int b = 1; b < m_->nbody; ++b) {
+    const double s = r.mass_scale * (1 + r.mass_spread * unit(rng_));
+    m_->body_mass[b] *= s;
+    for (int k = 0; k < 3; ++k) m_->body_inertia[3 * b + k] *= s;
+  }
+  const int floor = mj_name2id(m_, mjOBJ_GEOM, "sh_floor");
+  for (int g = 0; g < m_->ngeom; ++g) m_->geom_friction[3 * g] *= r.friction_scale * (1 + r.friction_spread * unit(rng_));
+  if (r.point_feet) {
+    // On the ankle-roll links, only the 5 mm contact spheres keep touching the floor.
+    int spheres = 0;
+    for (int g = 0; g < m_->ngeom; ++g) {
+      if (g == floor) continue;
+      const char* body = mj_id2name(m_, mjOBJ_BODY, m_->geom_bodyid[g]);
+      if (!body || std::string(body).find("ankle_roll_link") == std::string::npos) continue;
+      const bool point = m_->geom_type[g] == mjGEOM_SPHERE && m_->geom_size[3 * g] <= 0.006;
+      if (point && m_->geom_contype[g]) ++spheres;
+      if (!point) m_->geom_contype[g] = m_->geom_conaffinity[g] = 0;
+    }
+    if (spheres != 8)
+      throw sh::Error(options_.model, "point_feet: expected 4 contact spheres per foot, found " + std::to_string(spheres));
+  }
+  delay_steps_ = static_cast<int>(std::lround(r.latency_s / m_->opt.timestep));
 }
 
 double Simulator::pd_period() const { return options_.physics_substeps * m_->opt.timestep; }
@@ -143,6 +195,10 @@ void Simulator::reset(const Eigen::VectorXd& q) {
   push_force_.setZero();
   tau_.setZero();
   nonfinite_ = 0;
+  delayed_.clear();
+  imu_vel_prev_ = imu_velocity();
+  imu_acc_ = Eigen::Vector3d::Zero();
+  record_state();
 }
 
 void Simulator::step(const MotorCommand& cmd) {
@@ -169,13 +225,66 @@ void Simulator::step(const MotorCommand& cmd) {
       if (!on) push_body_ = -1;
     }
     mj_step(m_, d_);
+    update_imu_acc();
+    record_state();
   }
 }
 
-LowState Simulator::state() const {
+Eigen::Vector3d Simulator::imu_velocity() const {
+  if (imu_site_ < 0) return Eigen::Vector3d::Zero();
+  double v[6];
+  mj_objectVelocity(m_, d_, mjOBJ_SITE, imu_site_, v, 0);  // world frame: (angular, linear)
+  return Eigen::Vector3d(v[3], v[4], v[5]);
+}
+
+void Simulator::update_imu_acc() {
+  // Specific force in the IMU frame from the site's velocity change over one step; mjData's
+  // velocities after mj_step belong to the step's start, so this lags by one step (1-2 ms).
+  const Eigen::Vector3d v = imu_velocity();
+  const Eigen::Vector3d a = (v - imu_vel_prev_) / m_->opt.timestep;
+  imu_vel_prev_ = v;
+  if (imu_site_ < 0) return;
+  Eigen::Matrix3d R;
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) R(r, c) = d_->site_xmat[9 * imu_site_ + 3 * r + c];
+  imu_acc_ = R.transpose() * (a - Eigen::Vector3d(0, 0, -9.81));
+}
+
+void Simulator::record_state() {
+  if (delay_steps_ <= 0) return;
+  delayed_.push_back(exact_state());
+  while (static_cast<int>(delayed_.size()) > delay_steps_ + 1) delayed_.pop_front();
+}
+
+LowState Simulator::state() {
+  LowState s = delay_steps_ > 0 && !delayed_.empty() ? delayed_.front() : exact_state();
+  // The robot's clock stamps the sample; it reaches the controller `latency` later.
+  s.received = d_->time;
+  const Realism& r = options_.realism;
+  if (r.gyro_noise > 0) {
+    std::normal_distribution<double> n(0.0, r.gyro_noise);
+    for (int k = 0; k < 3; ++k) s.imu_gyro[k] += n(rng_);
+  }
+  if (r.acc_noise > 0) {
+    std::normal_distribution<double> n(0.0, r.acc_noise);
+    for (int k = 0; k < 3; ++k) s.imu_acc[k] += n(rng_);
+  }
+  if (r.orientation_noise > 0) {
+    const Eigen::Vector4d e = small_rotation(rng_, r.orientation_noise);
+    double out[4];
+    mju_mulQuat(out, s.imu_quat.data(), e.data());
+    s.imu_quat = Eigen::Vector4d(out[0], out[1], out[2], out[3]).normalized();
+    if (s.imu_quat[0] < 0) s.imu_quat = -s.imu_quat;
+  }
+  return s;
+}
+
+LowState Simulator::exact_state() const {
   const int n = robot_.nq();
   LowState s;
   s.time = d_->time;
+  s.received = d_->time;
+  s.mode_machine = 5;  // the model simulated is g1_29dof_rev_1_0
   s.tick = static_cast<uint32_t>(std::llround(d_->time * 1000.0));
   s.q.resize(n);
   s.dq.resize(n);
@@ -198,6 +307,8 @@ LowState Simulator::state() const {
   if (qb[0] < 0) qb = -qb;
   s.imu_quat = qb.normalized();
   s.imu_gyro = w;
+  s.imu_acc = imu_acc_;
+  s.tau_est = tau_;
   return s;
 }
 
@@ -208,6 +319,8 @@ Truth Simulator::truth() const {
   t.com = Eigen::Vector3d(d_->subtree_com[3], d_->subtree_com[4], d_->subtree_com[5]);
   t.tau = tau_;
   t.contacts = d_->ncon;
+  t.nonfinite_commands = nonfinite_;
+  t.warnings = mujoco_warnings();
   return t;
 }
 

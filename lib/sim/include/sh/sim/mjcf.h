@@ -10,6 +10,8 @@
 
 #include "sh/robot/model.h"
 
+struct mjModel_;
+
 namespace sh::sim {
 
 struct MjcfOptions {
@@ -31,5 +33,10 @@ std::string mjcf_from_model(const robot::RobotModel& model, const MjcfOptions& o
 // folder made absolute) with a floor plane added to its worldbody. Throws sh::Error naming the
 // file if it is missing or malformed.
 std::string adapt_official_mjcf(const std::filesystem::path& path, const MjcfOptions& options = {});
+
+// Loads MJCF text with MuJoCo 2.2.2, through its virtual file system (2.2.2 has no
+// load-from-string call). The caller owns the model (mj_deleteModel). Throws sh::Error naming
+// `what` with MuJoCo's message when it is rejected.
+mjModel_* load_mjcf_text(const std::string& text, const std::string& what);
 
 }  // namespace sh::sim
