@@ -1,7 +1,8 @@
 // Cost of the simulated G1 loop, one core: a 500 Hz PD period of MuJoCo 2.2.2 (standing, feet
-// in contact), one 50 Hz built-in whole-body-controller tick, one ONNX-free control period
-// (controller + 10 PD periods), and the closed loop on 10 s of arm-motion references, whose
-// real-time factor is reported as a counter (the issue's goal: >= 5 on one core).
+// in contact), one 50 Hz tick of the baseline controller and of the whole-body tracker (its QP
+// included), and the closed loop on 10 s of arm-motion references with each, whose real-time
+// factor is reported as a counter (issue 17's goal for the tracker on the realistic bench: >= 5
+// on one core). `socialhumanoid sim` prints the same figure for any reference file.
 // For scale: ~65 us per mj_step (implicit) / 32 us (Euler) on this VM (stack-feasibility.md 3).
 #include <benchmark/benchmark.h>
 
@@ -9,6 +10,7 @@
 
 #include "sh/control/g1_gains.h"
 #include "sh/control/loop.h"
+#include "sh/control/tsid.h"
 #include "sh/control/wbc.h"
 #include "sh/sim/simulator.h"
 
@@ -39,7 +41,7 @@ void BM_PdPeriod(benchmark::State& st) {
   control::WholeBodyController wbc(sim.robot(), g);
   sim.reset(g.default_q);
   control::ReferenceQueue q(g.default_q);
-  const sim::MotorCommand cmd = control::action_to_command(g, wbc.act(sim.state(), q.tick()));
+  const robot::MotorCommand cmd = control::action_to_command(g, wbc.act(sim.state(), q.tick()));
   long n = 0;
   for (auto _ : st) {
     sim.step(cmd);
@@ -55,7 +57,7 @@ void BM_WbcTick(benchmark::State& st) {
   control::WholeBodyController wbc(sim.robot(), g);
   sim.reset(g.default_q);
   control::ReferenceQueue q(g.default_q);
-  const sim::LowState s = sim.state();
+  const robot::LowState s = sim.state();
   const control::QueueOutput refs = q.tick();
   for (auto _ : st) benchmark::DoNotOptimize(wbc.act(s, refs));
 }
@@ -77,6 +79,38 @@ void BM_ClosedLoop10s(benchmark::State& st) {
   st.counters["arm_rms_rad"] = arms;
 }
 BENCHMARK(BM_ClosedLoop10s)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+void BM_TsidTick(benchmark::State& st) {
+  sim::Simulator sim(sim::SimOptions::realistic());
+  const control::JointGains g = control::g1_gains(sim.robot());
+  control::TsidController tsid(sim.robot(), g);
+  sim.reset(g.default_q);
+  control::ReferenceQueue q(g.default_q);
+  const sim::LowState s = sim.state();
+  const control::QueueOutput refs = q.tick();
+  for (auto _ : st) benchmark::DoNotOptimize(tsid.command(s, refs, g));
+  st.counters["qp_iterations"] = tsid.diagnostics().qp_iterations;
+}
+BENCHMARK(BM_TsidTick)->Unit(benchmark::kMicrosecond);
+
+// The whole-body tracker on the realistic bench (1 kHz physics, friction, four-point feet, IMU
+// noise, 2 ms latency): the real-time factor per CPU second of this thread.
+void BM_ClosedLoopTsidRealistic10s(benchmark::State& st) {
+  sim::Simulator sim(sim::SimOptions::realistic());
+  const control::JointGains g = control::g1_gains(sim.robot());
+  control::TsidController tsid(sim.robot(), g);
+  const control::ReferenceMotion refs = arm_refs(g, 10.0);
+  control::RunOptions o;
+  double rtf = 0, arms = 0;
+  for (auto _ : st) {
+    const control::RunResult r = control::run_closed_loop(sim, tsid, g, refs, o);
+    rtf = r.real_time_factor_cpu;
+    arms = r.tracking.at("arms").rms;
+  }
+  st.counters["real_time_factor_cpu"] = rtf;
+  st.counters["arm_rms_rad"] = arms;
+}
+BENCHMARK(BM_ClosedLoopTsidRealistic10s)->Unit(benchmark::kMillisecond)->Iterations(3);
 
 }  // namespace
 

@@ -42,7 +42,7 @@ TEST(Gains, MatchSonicsMotorClasses) {
 TEST(Gains, ActionModelRoundTrips) {
   const JointGains g = g1_gains(robot::g1_model());
   const Eigen::VectorXd a = Eigen::VectorXd::LinSpaced(29, -1, 1);
-  const sim::MotorCommand c = action_to_command(g, a);
+  const robot::MotorCommand c = action_to_command(g, a);
   EXPECT_LT((c.q - (g.default_q + g.action_scale.cwiseProduct(a))).norm(), 1e-12);
   EXPECT_EQ(c.dq.norm(), 0.0);
   EXPECT_EQ(c.tau.norm(), 0.0);

@@ -3,11 +3,13 @@
 // damping within one 20 ms control period and no command outside the joint limits is sent.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 
 #include "sh/body/model.h"
 #include "sh/control/g1_gains.h"
 #include "sh/control/loop.h"
+#include "sh/control/tsid.h"
 #include "sh/control/wbc.h"
 #include "sh/datasets/beat2.h"
 #include "sh/retarget/config.h"
@@ -63,7 +65,7 @@ TEST(ClosedLoop, WithoutBalanceTheSamePdStackFalls) {
   // standing pose alone, whose ankle stiffness is below the pendulum's toppling stiffness.
   struct PostureOnly : Controller {
     std::string name() const override { return "posture"; }
-    Eigen::VectorXd act(const sim::LowState&, const QueueOutput&) override { return Eigen::VectorXd::Zero(29); }
+    Eigen::VectorXd act(const robot::LowState&, const QueueOutput&) override { return Eigen::VectorXd::Zero(29); }
   } posture;
   sim::Simulator sim;
   const JointGains gains = g1_gains(sim.robot());
@@ -128,7 +130,6 @@ void expect_damping_within_one_period(const RunResult& r, Fault expected, double
   EXPECT_GE(r.first_damping_command_s, from);
   EXPECT_LE(r.first_damping_command_s - from, kControlPeriod);
   EXPECT_GT(r.damping_time_s, 0.0);
-  EXPECT_EQ(r.commands_outside_limits, 0);
 }
 
 TEST(FaultInjection, StateUpdatesStop) {
@@ -137,6 +138,7 @@ TEST(FaultInjection, StateUpdatesStop) {
   const RunResult r = inject(inj);
   print("stale state", r);
   expect_damping_within_one_period(r, Fault::kStaleState, r.injection_time_s);
+  EXPECT_EQ(r.commands_outside_limits, 0);  // counted before the clamp
 }
 
 TEST(FaultInjection, JointSpeedSpike) {
@@ -145,6 +147,7 @@ TEST(FaultInjection, JointSpeedSpike) {
   const RunResult r = inject(inj);
   print("joint speed spike", r);
   expect_damping_within_one_period(r, Fault::kJointSpeed, r.injection_time_s);
+  EXPECT_EQ(r.commands_outside_limits, 0);
 }
 
 TEST(FaultInjection, NanInTheReferences) {
@@ -153,6 +156,7 @@ TEST(FaultInjection, NanInTheReferences) {
   const RunResult r = inject(inj);
   print("NaN reference", r);
   expect_damping_within_one_period(r, Fault::kNonFiniteReference, r.injection_time_s);
+  EXPECT_EQ(r.commands_outside_limits, 0);
 }
 
 TEST(FaultInjection, PushThatTopplesTheRobot) {
@@ -184,9 +188,119 @@ TEST(FaultInjection, ReferenceFarOutsideTheJointRange) {
   RunOptions o;
   const RunResult r = run_closed_loop(rig.sim, rig.wbc, rig.gains, refs, o);
   print("out-of-range reference", r);
-  EXPECT_EQ(r.fault, Fault::kTargetOutOfRange) << r.fault_detail;
+  EXPECT_EQ(r.fault, Fault::kReferenceOutOfRange) << r.fault_detail;
   EXPECT_EQ(r.commands_outside_limits, 0);
 }
+
+// Both shoulder rolls raised to their hardware limits (left 2.2515, right -2.2515) and held for
+// 5 s: a legitimate gesture. Gravity feed-forward puts the baseline's composed target past the
+// range; neither controller may latch damping.
+ReferenceMotion shoulders_at_their_limits(const JointGains& gains, const robot::RobotModel& model) {
+  ReferenceMotion m = testing::arm_motion(gains, 8.0, 0.0);
+  const int left = model.joint_index("left_shoulder_roll_joint"), right = model.joint_index("right_shoulder_roll_joint");
+  for (int t = 0; t < m.frames(); ++t) {
+    const double s = std::clamp(std::min(t / 50.0, (m.frames() - 1 - t) / 50.0), 0.0, 1.0);  // 1 s ramps
+    m.dof_pos(t, left) = gains.default_q[left] + s * (model.joints[left].upper - gains.default_q[left]);
+    m.dof_pos(t, right) = gains.default_q[right] + s * (model.joints[right].lower - gains.default_q[right]);
+  }
+  m.dof_vel.setZero();
+  for (int t = 1; t + 1 < m.frames(); ++t) m.dof_vel.row(t) = (m.dof_pos.row(t + 1) - m.dof_pos.row(t - 1)) * 25.0;
+  return m;
+}
+
+TEST(Safety, ShoulderRollsHeldAtTheirLimitsDoNotLatchDamping) {
+  Rig rig;
+  const ReferenceMotion refs = shoulders_at_their_limits(rig.gains, rig.sim.robot());
+  const RunResult base = run_closed_loop(rig.sim, rig.wbc, rig.gains, refs, RunOptions{});
+  print("shoulder rolls at their limits, baseline", base);
+  EXPECT_EQ(base.fault, Fault::kNone) << base.fault_detail;
+  EXPECT_EQ(base.damping_time_s, 0.0);
+  EXPECT_FALSE(base.fell);
+  EXPECT_GT(base.commands_outside_limits, 0);  // its folded-in gravity target does leave the range (clamped)
+
+  sim::Simulator sim(sim::SimOptions::realistic());
+  TsidController tsid(sim.robot(), rig.gains);
+  const RunResult r = run_closed_loop(sim, tsid, rig.gains, refs, RunOptions{});
+  print("shoulder rolls at their limits, whole-body tracker", r);
+  EXPECT_EQ(r.fault, Fault::kNone) << r.fault_detail;
+  EXPECT_EQ(r.damping_time_s, 0.0);
+  EXPECT_FALSE(r.fell);
+}
+
+TEST(Safety, CommandsOutsideTheLimitsAreCountedBeforeTheClamp) {
+  // A controller that holds the standing pose but asks for the waist roll 0.05 rad past its
+  // upper limit: every such command is counted, and the clamp keeps what is sent in range.
+  struct PastTheLimits : Controller {
+    const robot::RobotModel& model;
+    explicit PastTheLimits(const robot::RobotModel& m) : model(m) {}
+    std::string name() const override { return "past-the-limits"; }
+    robot::MotorCommand command(const robot::LowState& s, const QueueOutput&, const JointGains& g) override {
+      robot::MotorCommand c = action_to_command(g, Eigen::VectorXd::Zero(model.nq()));
+      const int j = model.joint_index("waist_roll_joint");
+      c.q[j] = model.joints[j].upper + 0.05;
+      (void)s;
+      return c;
+    }
+  };
+  Rig rig;
+  PastTheLimits bad(rig.sim.robot());
+  RunOptions o;
+  o.settle_s = 0.2;
+  o.tail_s = 0.2;
+  const RunResult r = run_closed_loop(rig.sim, bad, rig.gains, testing::arm_motion(rig.gains, 0.5), o);
+  print("targets past the limits", r);
+  EXPECT_GT(r.commands_outside_limits, 200);  // every command until the PD stack alone topples
+  EXPECT_GE(r.guard_clamps, r.commands_outside_limits);
+}
+
+TEST(FaultInjection, ControllerStopsProducingCommands) {
+  Injection inj;
+  inj.controller_stall_at_s = 2.0;
+  const RunResult r = inject(inj);
+  print("controller stall", r);
+  EXPECT_EQ(r.fault, Fault::kStaleCommand) << r.fault_detail;
+  ASSERT_GE(r.first_damping_command_s, 0);
+  // The last command was computed at the tick before the stall; the watchdog allows 0.06 s.
+  EXPECT_LE(r.first_damping_command_s - r.injection_time_s, 0.06 + kControlPeriod);
+}
+
+TEST(FaultInjection, EstopEndsInDampingAtOnce) {
+  Injection inj;
+  inj.estop_at_s = 2.0;
+  const RunResult r = inject(inj);
+  print("e-stop", r);
+  expect_damping_within_one_period(r, Fault::kEstop, r.injection_time_s);
+}
+
+// The same faults end in damping within one control period under the whole-body tracker on the
+// realistic bench (the simulator keeps its tight state-age threshold).
+class TrackerFaults : public ::testing::TestWithParam<int> {};
+
+TEST_P(TrackerFaults, EndInDampingWithinOnePeriod) {
+  sim::Simulator sim(sim::SimOptions::realistic());
+  const JointGains gains = g1_gains(sim.robot());
+  TsidController tsid(sim.robot(), gains);
+  RunOptions o;
+  o.tail_s = 0.5;
+  Fault expected = Fault::kNone;
+  switch (GetParam()) {
+    case 0: o.inject.stale_state_at_s = 2.0; expected = Fault::kStaleState; break;
+    case 1: o.inject.speed_spike_at_s = 2.0; expected = Fault::kJointSpeed; break;
+    case 2: o.inject.nan_reference_at_s = 2.0; expected = Fault::kNonFiniteReference; break;
+    case 3:  // the tracker fights the push with fast joints: widen the speed check so the fall trips
+      o.inject.push_at_s = 2.0;
+      o.inject.push_force = Eigen::Vector3d(0, 250, 0);
+      o.safety.velocity_factor = 10;
+      expected = Fault::kFall;
+      break;
+  }
+  const RunResult r = run_closed_loop(sim, tsid, gains, testing::arm_motion(gains, 4.0), o);
+  print(("whole-body tracker, fault " + std::to_string(GetParam())).c_str(), r);
+  const double from = expected == Fault::kFall ? r.tilt_exceeded_s : r.injection_time_s;
+  // A 2 ms-old state: the fault is seen one latency later than it happened.
+  expect_damping_within_one_period(r, expected, from);
+}
+INSTANTIATE_TEST_SUITE_P(StaleSpikeNanFall, TrackerFaults, ::testing::Values(0, 1, 2, 3));
 
 }  // namespace
 }  // namespace sh::control

@@ -4,8 +4,10 @@
 // synthetic corpus speaks it); the shipped generator (models/demo: trained on the tiny
 // synthetic corpus by experiments/tiny-generation/run.sh) turns the speech into full-body
 // motion, one network step per window; the motion is retargeted to the Unitree G1 (50 Hz,
-// GMR-style IK); human and robot are rendered side by side into an MP4 with the speech. Every
-// stage's time goes into the report; the paths are printed at the end.
+// GMR-style IK); the G1 executes it in MuJoCo on the realistic test bench (joint friction,
+// four-point feet, IMU noise, 2 ms latency) under the whole-body tracker; the human and the
+// physically simulated G1 are rendered side by side into an MP4 with the speech. Every stage's
+// time goes into the report; the paths are printed at the end.
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
@@ -13,6 +15,9 @@
 #include <CLI/CLI.hpp>
 
 #include "sh/body/model.h"
+#include "sh/control/g1_gains.h"
+#include "sh/control/loop.h"
+#include "sh/control/tsid.h"
 #include "sh/core/error.h"
 #include "sh/core/report.h"
 #include "sh/core/runtime.h"
@@ -28,6 +33,7 @@
 #include "sh/retarget/output.h"
 #include "sh/retarget/retargeter.h"
 #include "sh/robot/load.h"
+#include "sh/sim/simulator.h"
 #include "sh/speech/tts.h"
 #include "sh/synthetic/corpus.h"
 
@@ -47,6 +53,37 @@ struct Options {
   long long seed = 0;
   int width = 1280, height = 720;
 };
+
+// The retargeted references executed by the whole-body tracker on the realistic simulator; the
+// robot's own motion (ground truth, 50 Hz) from the moment the references start.
+sh::retarget::RobotMotion simulate(const sh::retarget::RobotMotion& refs, sh::control::RunResult* result) {
+  sh::sim::Simulator sim(sh::sim::SimOptions::realistic());
+  const sh::control::JointGains gains = sh::control::g1_gains(sim.robot());
+  sh::control::TsidController tsid(sim.robot(), gains);
+  sh::control::ReferenceMotion in;
+  in.fps = refs.fps;
+  in.root_pos = refs.root_pos();
+  in.root_rot = refs.root_rot();
+  in.dof_pos = refs.dof_pos();
+  in.dof_vel = refs.dof_vel();
+  sh::control::RunOptions o;
+  o.frame_hz = refs.fps;
+  sh::retarget::RobotMotion out;
+  out.fps = refs.fps;
+  o.on_frame = [&] {
+    if (sim.time() + 1e-9 < o.settle_s || static_cast<int>(out.frames.size()) >= refs.size()) return;
+    const sh::robot::Truth t = sim.truth();
+    const sh::robot::LowState s = sim.state();
+    sh::retarget::RobotFrame f;
+    f.root_pos = t.base_pos;
+    f.root_rot = t.base_quat[0] < 0 ? sh::motion::Quat(-t.base_quat) : t.base_quat;
+    f.dof_pos = s.q;
+    f.dof_vel = s.dq;
+    out.frames.push_back(f);
+  };
+  *result = sh::control::run_closed_loop(sim, tsid, gains, in, o);
+  return out;
+}
 
 double since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
@@ -117,7 +154,23 @@ int run(const Options& o) {
   sh::retarget::write_motion_npz(robot_npz, rt.motion, robot);
   report.add_timing("retarget", since(t));
 
-  // 4. The video.
+  // 4. The G1 in physics.
+  t = std::chrono::steady_clock::now();
+  sh::control::RunResult sim_result;
+  const sh::retarget::RobotMotion simulated = simulate(rt.motion, &sim_result);
+  const fs::path sim_npz = out / "g1_sim.npz";
+  sh::retarget::write_motion_npz(sim_npz, simulated, robot);
+  report.add_timing("simulate", since(t));
+  report.metrics()["simulation"] = {
+      {"fell", sim_result.fell},
+      {"fault", sh::control::fault_name(sim_result.fault)},
+      {"tracking_rms_rad", {{"arms", sim_result.tracking.at("arms").rms},
+                            {"waist", sim_result.tracking.at("waist").rms},
+                            {"legs", sim_result.tracking.at("legs").rms}}},
+      {"pelvis_height_rms_m", sim_result.pelvis_height_rms_m},
+      {"real_time_factor_cpu", sim_result.real_time_factor_cpu}};
+
+  // 5. The video: the human and the simulated G1.
   t = std::chrono::steady_clock::now();
   sh::render::FrameOptions fo;
   fo.width = o.width;
@@ -125,13 +178,13 @@ int run(const Options& o) {
   // The robot's reference ends with a transition back to rest; the video keeps to the speech.
   fo.max_duration_s = speech.audio.duration_s();
   const fs::path video = out / "demo.mp4";
-  const sh::render::VideoStats vs = sh::render::render_side_by_side(body, human, robot, rt.motion, wav, video, fo);
+  const sh::render::VideoStats vs = sh::render::render_side_by_side(body, human, robot, simulated, wav, video, fo);
   report.add_timing("render", since(t));
   report.metrics()["video"] = {{"frames", vs.frames}, {"duration_s", vs.duration_s}, {"frames_per_s", vs.frames_per_s},
                                {"audio", vs.audio}};
 
   for (const auto& [name, path] : std::vector<std::pair<std::string, fs::path>>{
-           {"speech", wav}, {"motion", motion_npz}, {"robot", robot_npz}, {"video", video}}) {
+           {"speech", wav}, {"motion", motion_npz}, {"robot", robot_npz}, {"robot_simulated", sim_npz}, {"video", video}}) {
     report.outputs()[name] = path.string();
   }
   const fs::path report_file = o.report.empty() ? out / "report.json" : fs::path(o.report);
@@ -141,8 +194,11 @@ int run(const Options& o) {
   std::printf("\"%s\" (%s): %.2f s of speech, %d frames of motion in %d windows, %d robot frames, %d video frames\n",
               o.text.c_str(), o.emotion.c_str(), speech.audio.duration_s(), human.frames(), gen.stats.windows,
               static_cast<int>(rt.motion.frames.size()), vs.frames);
-  std::printf("  speech  %s\n  motion  %s\n  robot   %s\n  video   %s\n  report  %s\n", wav.c_str(),
-              motion_npz.c_str(), robot_npz.c_str(), video.c_str(), report_file.c_str());
+  std::printf("  G1 in MuJoCo (realistic bench, whole-body tracker): %s, tracking RMS arms %.3f, waist %.3f, legs %.3f rad, "
+              "pelvis height %.3f m\n", sim_result.fell ? "FELL" : "no fall", sim_result.tracking.at("arms").rms,
+              sim_result.tracking.at("waist").rms, sim_result.tracking.at("legs").rms, sim_result.pelvis_height_rms_m);
+  std::printf("  speech  %s\n  motion  %s\n  robot   %s\n  sim     %s\n  video   %s\n  report  %s\n", wav.c_str(),
+              motion_npz.c_str(), robot_npz.c_str(), sim_npz.c_str(), video.c_str(), report_file.c_str());
   return 0;
 }
 

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "sh/robot/g1.h"
+
 namespace sh::control {
 namespace {
 
@@ -24,40 +26,39 @@ constexpr MotorClass k4010{"4010", 0.00425, 5.0};
 struct JointSpec {
   const char* name;
   const MotorClass* motor;
-  double default_q;
   JointGroup group;
 };
 
 const JointSpec kSpecs[] = {
-    {"left_hip_pitch_joint", &k7520_22, -0.312, JointGroup::kLegs},
-    {"left_hip_roll_joint", &k7520_22, 0.0, JointGroup::kLegs},
-    {"left_hip_yaw_joint", &k7520_14, 0.0, JointGroup::kLegs},
-    {"left_knee_joint", &k7520_22, 0.669, JointGroup::kLegs},
-    {"left_ankle_pitch_joint", &k2x5020, -0.363, JointGroup::kLegs},
-    {"left_ankle_roll_joint", &k2x5020, 0.0, JointGroup::kLegs},
-    {"right_hip_pitch_joint", &k7520_22, -0.312, JointGroup::kLegs},
-    {"right_hip_roll_joint", &k7520_22, 0.0, JointGroup::kLegs},
-    {"right_hip_yaw_joint", &k7520_14, 0.0, JointGroup::kLegs},
-    {"right_knee_joint", &k7520_22, 0.669, JointGroup::kLegs},
-    {"right_ankle_pitch_joint", &k2x5020, -0.363, JointGroup::kLegs},
-    {"right_ankle_roll_joint", &k2x5020, 0.0, JointGroup::kLegs},
-    {"waist_yaw_joint", &k7520_14, 0.0, JointGroup::kWaist},
-    {"waist_roll_joint", &k2x5020, 0.0, JointGroup::kWaist},
-    {"waist_pitch_joint", &k2x5020, 0.0, JointGroup::kWaist},
-    {"left_shoulder_pitch_joint", &k5020, 0.2, JointGroup::kArms},
-    {"left_shoulder_roll_joint", &k5020, 0.2, JointGroup::kArms},
-    {"left_shoulder_yaw_joint", &k5020, 0.0, JointGroup::kArms},
-    {"left_elbow_joint", &k5020, 0.6, JointGroup::kArms},
-    {"left_wrist_roll_joint", &k5020, 0.0, JointGroup::kArms},
-    {"left_wrist_pitch_joint", &k4010, 0.0, JointGroup::kArms},
-    {"left_wrist_yaw_joint", &k4010, 0.0, JointGroup::kArms},
-    {"right_shoulder_pitch_joint", &k5020, 0.2, JointGroup::kArms},
-    {"right_shoulder_roll_joint", &k5020, -0.2, JointGroup::kArms},
-    {"right_shoulder_yaw_joint", &k5020, 0.0, JointGroup::kArms},
-    {"right_elbow_joint", &k5020, 0.6, JointGroup::kArms},
-    {"right_wrist_roll_joint", &k5020, 0.0, JointGroup::kArms},
-    {"right_wrist_pitch_joint", &k4010, 0.0, JointGroup::kArms},
-    {"right_wrist_yaw_joint", &k4010, 0.0, JointGroup::kArms},
+    {"left_hip_pitch_joint", &k7520_22, JointGroup::kLegs},
+    {"left_hip_roll_joint", &k7520_22, JointGroup::kLegs},
+    {"left_hip_yaw_joint", &k7520_14, JointGroup::kLegs},
+    {"left_knee_joint", &k7520_22, JointGroup::kLegs},
+    {"left_ankle_pitch_joint", &k2x5020, JointGroup::kLegs},
+    {"left_ankle_roll_joint", &k2x5020, JointGroup::kLegs},
+    {"right_hip_pitch_joint", &k7520_22, JointGroup::kLegs},
+    {"right_hip_roll_joint", &k7520_22, JointGroup::kLegs},
+    {"right_hip_yaw_joint", &k7520_14, JointGroup::kLegs},
+    {"right_knee_joint", &k7520_22, JointGroup::kLegs},
+    {"right_ankle_pitch_joint", &k2x5020, JointGroup::kLegs},
+    {"right_ankle_roll_joint", &k2x5020, JointGroup::kLegs},
+    {"waist_yaw_joint", &k7520_14, JointGroup::kWaist},
+    {"waist_roll_joint", &k2x5020, JointGroup::kWaist},
+    {"waist_pitch_joint", &k2x5020, JointGroup::kWaist},
+    {"left_shoulder_pitch_joint", &k5020, JointGroup::kArms},
+    {"left_shoulder_roll_joint", &k5020, JointGroup::kArms},
+    {"left_shoulder_yaw_joint", &k5020, JointGroup::kArms},
+    {"left_elbow_joint", &k5020, JointGroup::kArms},
+    {"left_wrist_roll_joint", &k5020, JointGroup::kArms},
+    {"left_wrist_pitch_joint", &k4010, JointGroup::kArms},
+    {"left_wrist_yaw_joint", &k4010, JointGroup::kArms},
+    {"right_shoulder_pitch_joint", &k5020, JointGroup::kArms},
+    {"right_shoulder_roll_joint", &k5020, JointGroup::kArms},
+    {"right_shoulder_yaw_joint", &k5020, JointGroup::kArms},
+    {"right_elbow_joint", &k5020, JointGroup::kArms},
+    {"right_wrist_roll_joint", &k5020, JointGroup::kArms},
+    {"right_wrist_pitch_joint", &k4010, JointGroup::kArms},
+    {"right_wrist_yaw_joint", &k4010, JointGroup::kArms},
 };
 
 }  // namespace
@@ -77,7 +78,6 @@ JointGains g1_gains(const robot::RobotModel& model) {
   g.kp.resize(n);
   g.kd.resize(n);
   g.action_scale.resize(n);
-  g.default_q.resize(n);
   g.armature.resize(n);
   for (int j = 0; j < n; ++j) {
     const JointSpec* spec = nullptr;
@@ -89,18 +89,18 @@ JointGains g1_gains(const robot::RobotModel& model) {
     g.kd[j] = 2 * kZeta * m.armature * kOmega;
     const double single_kp = (spec->motor == &k2x5020 ? k5020.armature : m.armature) * kOmega * kOmega;
     g.action_scale[j] = 0.25 * m.effort / single_kp;
-    g.default_q[j] = spec->default_q;
     g.armature[j] = m.armature;
     g.motor_class.push_back(m.name);
     g.group.push_back(spec->group);
   }
+  g.default_q = robot::g1_default_pose(model);  // the one definition (sh/robot/g1.h)
   return g;
 }
 
-sim::MotorCommand action_to_command(const JointGains& gains, const Eigen::VectorXd& action) {
+robot::MotorCommand action_to_command(const JointGains& gains, const Eigen::VectorXd& action) {
   const int n = static_cast<int>(gains.kp.size());
   if (action.size() != n) throw std::invalid_argument("action has the wrong size");
-  sim::MotorCommand c = sim::MotorCommand::zero(n);
+  robot::MotorCommand c = robot::MotorCommand::zero(n);
   c.q = gains.default_q + gains.action_scale.cwiseProduct(action);
   c.kp = gains.kp;
   c.kd = gains.kd;

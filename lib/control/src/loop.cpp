@@ -44,6 +44,8 @@ nlohmann::json RunResult::to_json() const {
     j["tracking_error_rad"][name] = {{"rms", e.rms}, {"max", e.max}, {"samples", e.samples}};
   j["root_drift_m"] = root_drift_m;
   j["root_drift_max_m"] = root_drift_max_m;
+  j["pelvis_height_rms_m"] = pelvis_height_rms_m;
+  j["pelvis_height_max_m"] = pelvis_height_max_m;
   j["min_base_height_m"] = min_base_height_m;
   j["max_tilt_rad"] = max_tilt_rad;
   j["leg_posture_rms_rad"] = leg_posture_rms_rad;
@@ -69,28 +71,32 @@ nlohmann::json RunResult::to_json() const {
   return j;
 }
 
-RunResult run_closed_loop(sim::Simulator& sim, Controller& controller, const JointGains& gains,
+RunResult run_closed_loop(robot::RobotIO& io, Controller& controller, const JointGains& gains,
                           const ReferenceMotion& refs, const RunOptions& o) {
-  const int n = sim.num_joints();
+  const int n = io.model().nq();
   if (refs.dof_pos.cols() != n) throw std::invalid_argument("references have the wrong joint count");
   if (std::abs(refs.fps - o.control_hz) > 1e-9)
     throw std::invalid_argument("references must be at the control rate (resample_reference)");
-  const double pd = sim.pd_period();
+  const double pd = io.period();
   const int decimation = static_cast<int>(std::lround(1.0 / (o.control_hz * pd)));
   if (decimation < 1 || std::abs(decimation * pd * o.control_hz - 1.0) > 1e-6)
     throw std::invalid_argument("the PD period must divide the control period");
   if (o.repeats < 1) throw std::invalid_argument("repeats must be >= 1");
 
-  sim.reset(gains.default_q);
+  io.start(gains.default_q);
   controller.reset();
   ReferenceQueue queue(gains.default_q, o.queue);
-  SafetyMonitor monitor(sim.robot(), o.safety);
+  SafetyMonitor monitor(io.model(), o.safety);
   RunResult r;
   r.joint_rms = Eigen::VectorXd::Zero(n);
   Eigen::VectorXd sq = Eigen::VectorXd::Zero(n);
   long sq_samples = 0;
   double leg_sq = 0;
   long leg_samples = 0;
+  double height_sq = 0;
+  long height_samples = 0;
+  bool tracking_now = false;  // this tick's reference is active and the robot is not in damping
+  double height_ref = 0;
   std::map<std::string, double> group_sq;
   for (const char* g : {"arms", "waist", "legs"}) r.tracking[g] = GroupError{};
 
@@ -103,15 +109,16 @@ RunResult run_closed_loop(sim::Simulator& sim, Controller& controller, const Joi
   double next_start = o.settle_s;  // when the next repetition may start streaming
   bool streaming = false;
 
-  const Eigen::Vector3d start_pos = sim.truth().base_pos;
+  const Eigen::Vector3d start_pos = io.truth().base_pos;
   r.min_base_height_m = start_pos.z();
-  sim::LowState state = sim.state();
-  sim::MotorCommand latest = monitor.damping_command(state);
+  robot::LowState state = io.read();
+  robot::MotorCommand latest = monitor.damping_command(state);
   latest.q = gains.default_q;
   latest.kp = gains.kp;
   latest.kd = gains.kd;
   bool spiked = false, nan_sent = false, pushed = false;
-  const int spike_joint = sim.robot().joint_index(o.inject.speed_spike_joint);
+  double last_command_t = io.now();
+  const int spike_joint = io.model().joint_index(o.inject.speed_spike_joint);
   if (o.inject.speed_spike_at_s >= 0 && spike_joint < 0)
     throw std::invalid_argument("speed_spike_joint: no joint '" + o.inject.speed_spike_joint + "'");
   double next_mem = 0, next_frame = 0;
@@ -119,21 +126,21 @@ RunResult run_closed_loop(sim::Simulator& sim, Controller& controller, const Joi
   const double cpu0 = thread_cpu_s();
 
   for (long step = 0; step < total_steps; ++step) {
-    const double t = sim.time();
+    const double t = io.now();
     // Fault injections that act on the physics.
     if (o.inject.speed_spike_at_s >= 0 && !spiked && t >= o.inject.speed_spike_at_s) {
-      sim.kick_joint(spike_joint, o.inject.speed_spike_rad_s);
+      io.kick_joint(spike_joint, o.inject.speed_spike_rad_s);
       spiked = true;
       r.injection_time_s = t;
     }
     if (o.inject.push_at_s >= 0 && !pushed && t >= o.inject.push_at_s) {
-      sim.push(o.inject.push_body, o.inject.push_force, o.inject.push_duration_s);
+      io.push(o.inject.push_body, o.inject.push_force, o.inject.push_duration_s);
       pushed = true;
       r.injection_time_s = t;
     }
     const bool stale = o.inject.stale_state_at_s >= 0 && t >= o.inject.stale_state_at_s;
     if (stale && r.injection_time_s < 0) r.injection_time_s = t;
-    if (!stale) state = sim.state();
+    if (!stale) state = io.read();
 
     if (step % decimation == 0) {
       // The stream producer.
@@ -164,6 +171,9 @@ RunResult run_closed_loop(sim::Simulator& sim, Controller& controller, const Joi
       const QueueOutput out = queue.tick();
       ++r.control_ticks;
       const RefFrame& target = out.window[0];
+      // The pelvis height is compared while the stream plays (the blends carry no root height).
+      tracking_now = out.mode == QueueMode::kTracking && !monitor.damping();
+      height_ref = target.root_pos.z();
       if (out.mode != QueueMode::kIdle && !monitor.damping() && target.q.allFinite()) {
         const Eigen::VectorXd err = state.q - target.q;
         sq += err.cwiseAbs2();
@@ -181,57 +191,75 @@ RunResult run_closed_loop(sim::Simulator& sim, Controller& controller, const Joi
       }
       monitor.check_state(state, t);
       monitor.check_reference(out, t);
-      if (!monitor.damping()) {
-        const Eigen::VectorXd a = controller.act(state, out);
-        sim::MotorCommand cmd = action_to_command(gains, a);
+      const bool stalled = o.inject.controller_stall_at_s >= 0 && t >= o.inject.controller_stall_at_s;
+      if (stalled && r.injection_time_s < 0) r.injection_time_s = t;
+      if (!monitor.damping() && !stalled) {
+        robot::MotorCommand cmd = controller.command(state, out, gains);
         monitor.check_command(cmd, t);
         latest = std::move(cmd);
+        last_command_t = t;
       }
     }
+    if (o.inject.estop_at_s >= 0 && t >= o.inject.estop_at_s && !monitor.damping()) {
+      if (r.injection_time_s < 0) r.injection_time_s = t;
+      monitor.estop(t, "test e-stop");
+    }
+    // Every command period: the state, and whether the controller's command is still fresh.
     monitor.check_state(state, t);
-    sim::MotorCommand cmd = monitor.damping() ? monitor.damping_command(state) : latest;
+    monitor.check_command_age(last_command_t, t);
+    robot::MotorCommand cmd = monitor.damping() ? monitor.damping_command(state) : latest;
     if (monitor.damping() && r.first_damping_command_s < 0) r.first_damping_command_s = t;
+    if (!monitor.within_limits(cmd)) ++r.commands_outside_limits;  // before the clamp: it can fail
     r.guard_clamps += monitor.guard(&cmd);
-    if (!monitor.within_limits(cmd)) ++r.commands_outside_limits;
     ++r.commands_sent;
-    sim.step(cmd);
+    io.write(cmd);
     ++r.pd_steps;
     if (monitor.damping()) r.damping_time_s += pd;
 
-    // Ground truth.
-    const sim::Truth truth = sim.truth();
+    if (o.on_frame && io.now() >= next_frame) {
+      o.on_frame();
+      next_frame += 1.0 / o.frame_hz;
+    }
+    if (io.now() >= next_mem) {
+      r.rss_mb.emplace_back(io.now(), resident_memory_mb());
+      next_mem += o.memory_sample_s;
+    }
+
+    // Ground truth (simulators only).
+    if (!io.has_truth()) continue;
+    const robot::Truth truth = io.truth();
     r.min_base_height_m = std::min(r.min_base_height_m, truth.base_pos.z());
     const double tilt = tilt_from_quat(truth.base_quat);
     r.max_tilt_rad = std::max(r.max_tilt_rad, tilt);
-    if (r.tilt_exceeded_s < 0 && tilt > o.safety.max_tilt_rad) r.tilt_exceeded_s = sim.time();
+    if (r.tilt_exceeded_s < 0 && tilt > o.safety.max_tilt_rad) r.tilt_exceeded_s = io.now();
     const double drift = (truth.base_pos - start_pos).head<2>().norm();
     r.root_drift_max_m = std::max(r.root_drift_max_m, drift);
     r.root_drift_m = drift;
+    if (tracking_now && step % decimation == 0 && std::isfinite(height_ref)) {
+      const double e = truth.base_pos.z() - height_ref;
+      height_sq += e * e;
+      ++height_samples;
+      r.pelvis_height_max_m = std::max(r.pelvis_height_max_m, std::abs(e));
+    }
     if (!r.fell && truth.base_pos.z() < o.fall_height_m) {
       r.fell = true;
-      r.fall_time_s = sim.time();
-    }
-    if (o.on_frame && sim.time() >= next_frame) {
-      o.on_frame(sim);
-      next_frame += 1.0 / o.frame_hz;
-    }
-    if (sim.time() >= next_mem) {
-      r.rss_mb.emplace_back(sim.time(), resident_memory_mb());
-      next_mem += o.memory_sample_s;
+      r.fall_time_s = io.now();
     }
   }
   r.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
   r.cpu_time_s = thread_cpu_s() - cpu0;
-  r.sim_time_s = sim.time();
+  r.sim_time_s = io.now();
   r.real_time_factor_cpu = r.cpu_time_s > 0 ? r.sim_time_s / r.cpu_time_s : 0;
   r.real_time_factor = r.wall_time_s > 0 ? r.sim_time_s / r.wall_time_s : 0;
-  r.rss_mb.emplace_back(sim.time(), resident_memory_mb());
+  r.rss_mb.emplace_back(io.now(), resident_memory_mb());
   r.fault = monitor.fault();
   r.fault_detail = monitor.detail();
   r.fault_time_s = monitor.fault_time();
   r.queue_jumps = queue.jumps();
-  r.nonfinite_torques = sim.nonfinite_commands();
-  r.mujoco_warnings = sim.mujoco_warnings();
+  const robot::Truth end = io.truth();
+  r.nonfinite_torques = end.nonfinite_commands;
+  r.mujoco_warnings = end.warnings;
+  if (height_samples > 0) r.pelvis_height_rms_m = std::sqrt(height_sq / height_samples);
   if (leg_samples > 0) r.leg_posture_rms_rad = std::sqrt(leg_sq / leg_samples);
   if (sq_samples > 0) r.joint_rms = (sq / sq_samples).cwiseSqrt();
   for (auto& [name, g] : r.tracking)

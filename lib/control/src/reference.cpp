@@ -204,6 +204,7 @@ RefFrame ReferenceQueue::blended(int k) const {
       const double ds = blend_len_ > 0 ? smooth_rate(x) / blend_len_ : 0.0;
       RefFrame f = target;
       f.q = from_ + s * (target.q - from_);
+      f.root_rot = motion::quat_slerp(from_rot_, target.root_rot, s);
       f.dq = s * target.dq + ds * (target.q - from_);
       return f;
     }
@@ -216,6 +217,7 @@ QueueOutput ReferenceQueue::tick() {
   auto start_blend = [&](QueueMode mode, const Eigen::VectorXd& from, double len) {
     mode_ = mode;
     from_ = from;
+    from_rot_ = last_output_.root_rot;
     blend_t0_ = now_;
     blend_len_ = len;
   };

@@ -31,7 +31,7 @@ WholeBodyController::WholeBodyController(const robot::RobotModel& model, const J
   jac_foot_[1].resize(6, model.nv());
 }
 
-Eigen::VectorXd WholeBodyController::act(const sim::LowState& s, const QueueOutput& refs) {
+Eigen::VectorXd WholeBodyController::act(const robot::LowState& s, const QueueOutput& refs) {
   const int n = model_.nq();
   if (s.q.size() != n || s.dq.size() != n) throw std::invalid_argument("WholeBodyController: state has the wrong size");
   if (refs.window.empty()) throw std::invalid_argument("WholeBodyController: empty reference window");

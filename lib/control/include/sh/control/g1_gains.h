@@ -11,7 +11,7 @@
 #include <Eigen/Core>
 
 #include "sh/robot/model.h"
-#include "sh/sim/robot_io.h"
+#include "sh/robot/robot_io.h"
 
 namespace sh::control {
 
@@ -32,7 +32,7 @@ struct JointGains {
 JointGains g1_gains(const robot::RobotModel& model);
 
 // q_cmd = default + scale * a with the gains; dq = 0, tau = 0.
-sim::MotorCommand action_to_command(const JointGains& gains, const Eigen::VectorXd& action);
+robot::MotorCommand action_to_command(const JointGains& gains, const Eigen::VectorXd& action);
 // The inverse: a = (q_cmd - default) / scale.
 Eigen::VectorXd command_to_action(const JointGains& gains, const Eigen::VectorXd& q_cmd);
 

@@ -24,7 +24,7 @@
 #include "sh/control/g1_gains.h"
 #include "sh/control/reference.h"
 #include "sh/control/safety.h"
-#include "sh/sim/simulator.h"
+#include "sh/robot/robot_io.h"
 
 namespace sh::control {
 
@@ -39,12 +39,14 @@ struct Injection {
   Eigen::Vector3d push_force = Eigen::Vector3d(300, 0, 0);
   double push_duration_s = 0.3;
   std::string push_body = "torso_link";
+  double controller_stall_at_s = -1;  // the controller stops producing commands (a hung thread)
+  double estop_at_s = -1;             // the operator presses the e-stop
 };
 
 struct RunOptions {
   double control_hz = 50.0;
   QueueOptions queue;
-  SafetyOptions safety;
+  SafetyOptions safety = simulation_safety();  // the simulator's state is never late
   double settle_s = 0.5;        // standing at the default pose before the stream starts
   double tail_s = 1.5;          // after the stream ends (the queue blends back to default)
   double stream_chunk_s = 2.0;  // frames per pushed chunk
@@ -54,8 +56,8 @@ struct RunOptions {
   double memory_sample_s = 30.0;// RSS sampled every this many simulated seconds
   double fall_height_m = 0.45;  // pelvis below this counts as fallen (ground truth)
   Injection inject;
-  // Called at frame_hz of simulated time (e.g. sim::VideoRecorder::add_frame); empty: none.
-  std::function<void(const sim::Simulator&)> on_frame;
+  // Called at frame_hz of simulated time (e.g. a video recorder's add_frame); empty: none.
+  std::function<void()> on_frame;
   double frame_hz = 25.0;
 };
 
@@ -73,6 +75,8 @@ struct RunResult {
   std::map<std::string, GroupError> tracking;  // "arms", "waist", "legs"
   Eigen::VectorXd joint_rms;                   // per joint (hardware order)
   double root_drift_m = 0, root_drift_max_m = 0;  // horizontal pelvis displacement from the start
+  // Pelvis height (ground truth) against the reference's root height, while tracking [m].
+  double pelvis_height_rms_m = 0, pelvis_height_max_m = 0;
   double min_base_height_m = 0, max_tilt_rad = 0;
   double leg_posture_rms_rad = 0;  // legs' distance from the default standing pose (balance work)
   double tilt_exceeded_s = -1;     // first time the true pelvis tilt passed safety.max_tilt_rad
@@ -84,13 +88,17 @@ struct RunResult {
   double fault_time_s = -1;        // when the monitor latched damping
   double first_damping_command_s = -1;  // when the first damping command was sent
   double injection_time_s = -1;    // when the injected fault happened
+  // Commands whose raw targets (before the monitor's final clamp) were outside the joint
+  // limits, and the entries the clamp changed.
   long commands_sent = 0, commands_outside_limits = 0, guard_clamps = 0;
   long queue_jumps = 0, nonfinite_torques = 0, mujoco_warnings = 0;
   std::vector<std::pair<double, double>> rss_mb;  // (sim time, resident memory)
   nlohmann::json to_json() const;
 };
 
-RunResult run_closed_loop(sim::Simulator& sim, Controller& controller, const JointGains& gains,
+// Runs against any robot::RobotIO; ground truth (falls, drift) is reported when the robot has
+// it (a simulator), and the push and joint-kick injections need one.
+RunResult run_closed_loop(robot::RobotIO& robot, Controller& controller, const JointGains& gains,
                           const ReferenceMotion& refs, const RunOptions& options);
 
 // Resident set size of this process [MB] (from /proc/self/statm; 0 if unavailable).

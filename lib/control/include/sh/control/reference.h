@@ -99,6 +99,7 @@ class ReferenceQueue {
   QueueMode mode_ = QueueMode::kIdle;
   // Blend from `from_` (a fixed pose) to the target over [blend_t0_, blend_t0_ + blend_len_).
   Eigen::VectorXd from_;
+  motion::Quat from_rot_ = motion::Quat(1, 0, 0, 0);  // the pelvis orientation blended from
   long now_ = 0;  // ticks
   long blend_t0_ = 0;
   double blend_len_ = 0;

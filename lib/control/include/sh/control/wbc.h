@@ -24,7 +24,7 @@
 #include "sh/control/reference.h"
 #include "sh/robot/kinematics.h"
 #include "sh/robot/model.h"
-#include "sh/sim/robot_io.h"
+#include "sh/robot/robot_io.h"
 
 namespace sh::control {
 
@@ -54,7 +54,7 @@ class WholeBodyController : public Controller {
 
   // Action (hardware order, a = (q_cmd - default) / scale) for this tick.
   std::string name() const override { return "builtin"; }
-  Eigen::VectorXd act(const sim::LowState& state, const QueueOutput& refs) override;
+  Eigen::VectorXd act(const robot::LowState& state, const QueueOutput& refs) override;
   const WbcDiagnostics& diagnostics() const { return diag_; }
   const WbcOptions& options() const { return options_; }
 

@@ -1,0 +1,547 @@
+// The whole-body tracker (tsid.h explains the problem it solves each tick).
+#include "sh/control/tsid.h"
+
+#include <mujoco/mujoco.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <stdexcept>
+#include <vector>
+
+#include "sh/control/qp.h"
+#include "sh/motion/rotation.h"
+#include "sh/robot/kinematics.h"
+#include "sh/sim/mjcf.h"
+
+namespace sh::control {
+namespace {
+
+constexpr int kPointsPerFoot = 4;
+constexpr int kPoints = 2 * kPointsPerFoot;
+constexpr double kGravity = 9.81;
+const char* const kFootBody[2] = {"left_ankle_roll_link", "right_ankle_roll_link"};
+// The lowest points of the official 5 mm contact spheres, and the sole centre between them, in
+// the ankle-roll frame (robot-side.md 2.1).
+const Eigen::Vector3d kContact[kPointsPerFoot] = {
+    {-0.05, 0.025, -0.035}, {-0.05, -0.025, -0.035}, {0.12, 0.03, -0.035}, {0.12, -0.03, -0.035}};
+const Eigen::Vector3d kSole(0.035, 0.0, -0.035);
+
+using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+Eigen::Matrix3d rot_z(double a) {
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  R(0, 0) = R(1, 1) = std::cos(a);
+  R(1, 0) = std::sin(a);
+  R(0, 1) = -R(1, 0);
+  return R;
+}
+
+// Heading of the feet: the direction of the sum of both feet's forward (x) axes.
+double feet_heading(const Eigen::Matrix3d& left, const Eigen::Matrix3d& right) {
+  const Eigen::Vector3d x = left.col(0) + right.col(0);
+  return std::atan2(x.y(), x.x());
+}
+
+// Where the reference puts the pelvis and the CoM relative to its own feet (midpoint of the
+// soles, axes along their heading).
+struct RelativePose {
+  Eigen::Vector3d pelvis = Eigen::Vector3d::Zero(), com = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d pelvis_rot = Eigen::Matrix3d::Identity();
+};
+
+}  // namespace
+
+struct TsidController::Impl {
+  const robot::RobotModel& model;
+  JointGains gains;
+  mjModel* m = nullptr;
+  mjData* d = nullptr;
+  int n = 0, nv = 0, nx = 0;
+  std::vector<int> dof, qadr;  // per hardware joint: MuJoCo dof and qpos address
+  int foot[2] = {-1, -1}, pelvis = -1;
+  Eigen::VectorXd effort;
+  // Reference FK (lib/robot).
+  robot::RobotData ref_data;
+  int ref_foot[2] = {-1, -1};
+  // Per tick.
+  Eigen::VectorXd qpos, qvel, h;
+  Eigen::MatrixXd M, Jc, Jfoot, Jcom, Jpel;
+  Eigen::VectorXd dJv_foot, dJv_com, dJv_pel;
+  RowMatrix jp, jr;
+  robot::MotorCommand last;
+  bool have_last = false;
+  std::vector<int> leg_side;  // per joint: 0 left leg, 1 right leg, -1 neither
+  // A recovery step in progress (positions relative to the stance sole, world-aligned axes).
+  struct Step {
+    bool active = false;
+    int swing = -1;
+    double t = 0, duration = 0;
+    Eigen::Vector3d from = Eigen::Vector3d::Zero(), to = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d rot = Eigen::Matrix3d::Identity();
+    double rest_until = -1;  // no new step before this step count's clock
+  } step;
+  double clock = 0;  // control ticks / fps since reset
+  bool stance(int i) const { return !step.active || step.swing != i; }
+
+  Impl(const robot::RobotModel& robot_model, const JointGains& g) : model(robot_model), gains(g) {
+    sim::MjcfOptions o;
+    o.floor = false;
+    m = sim::load_mjcf_text(sim::mjcf_from_model(model, o), model.name + " (whole-body tracker's model)");
+    d = mj_makeData(m);
+    n = model.nq();
+    nv = m->nv;
+    nx = nv + 3 * kPoints;
+    if (m->nq != 7 + n || nv != 6 + n) throw std::invalid_argument("whole-body tracker: expected a floating base");
+    for (int j = 0; j < n; ++j) {
+      const int id = mj_name2id(m, mjOBJ_JOINT, model.joints[j].name.c_str());
+      dof.push_back(m->jnt_dofadr[id]);
+      qadr.push_back(m->jnt_qposadr[id]);
+    }
+    for (int i = 0; i < 2; ++i) {
+      foot[i] = mj_name2id(m, mjOBJ_BODY, kFootBody[i]);
+      ref_foot[i] = model.body_index(kFootBody[i]);
+      if (foot[i] < 0 || ref_foot[i] < 0)
+        throw std::invalid_argument(std::string("whole-body tracker: the model has no body '") + kFootBody[i] + "'");
+    }
+    pelvis = 1;  // the root body (MuJoCo body 0 is the world)
+    effort.resize(n);
+    for (int j = 0; j < n; ++j) effort[j] = model.joints[j].effort_limit;
+    ref_data = robot::make_data(model);
+    for (int j = 0; j < n; ++j) {
+      const std::string& name = model.joints[j].name;
+      leg_side.push_back(g.group[j] != JointGroup::kLegs ? -1 : name.rfind("left_", 0) == 0 ? 0 : 1);
+    }
+    qpos.resize(m->nq);
+    qvel.resize(nv);
+    h.resize(nv);
+    M.resize(nv, nv);
+    Jc.resize(3 * kPoints, nv);
+    Jfoot.resize(12, nv);
+    Jcom.resize(3, nv);
+    Jpel.resize(6, nv);
+    jp.resize(3, nv);
+    jr.resize(3, nv);
+  }
+  ~Impl() {
+    if (d) mj_deleteData(d);
+    if (m) mj_deleteModel(m);
+  }
+
+  void set_state(const Eigen::VectorXd& pos) {
+    std::copy(pos.data(), pos.data() + m->nq, d->qpos);
+    std::copy(qvel.data(), qvel.data() + nv, d->qvel);
+    mj_kinematics(m, d);
+    mj_comPos(m, d);
+  }
+  Eigen::Matrix3d body_rot(int b) const { return Eigen::Map<const RowMatrix>(d->xmat + 9 * b, 3, 3); }
+  Eigen::Vector3d point(int b, const Eigen::Vector3d& local) const {
+    return Eigen::Map<const Eigen::Vector3d>(d->xpos + 3 * b) + body_rot(b) * local;
+  }
+  // Position (and rotation) Jacobian rows of a point on body b into J starting at row r.
+  void point_jacobian(int b, const Eigen::Vector3d& local, Eigen::MatrixXd& J, int r, bool rotation) {
+    const Eigen::Vector3d p = point(b, local);
+    mj_jac(m, d, jp.data(), jr.data(), p.data(), b);
+    J.middleRows(r, 3) = jp;
+    if (rotation) J.middleRows(r + 3, 3) = jr;
+  }
+  // The task Jacobians at the current mjData state: feet (6 rows each), CoM, pelvis (6).
+  void task_jacobians() {
+    for (int i = 0; i < 2; ++i) point_jacobian(foot[i], kSole, Jfoot, 6 * i, true);
+    mj_jacSubtreeCom(m, d, jp.data(), pelvis);
+    Jcom = jp;
+    point_jacobian(pelvis, Eigen::Vector3d::Zero(), Jpel, 0, true);
+  }
+
+  // Base position and velocity from the planted feet: soles at the floor, their midpoint at the
+  // origin, their mean velocity zero. Then the dynamics and every Jacobian at that state.
+  void estimate_and_evaluate(const robot::LowState& s) {
+    qpos.setZero();
+    qpos.segment<4>(3) = s.imu_quat.normalized();
+    qvel.setZero();
+    qvel.segment<3>(3) = s.imu_gyro;
+    for (int j = 0; j < n; ++j) {
+      qpos[qadr[j]] = s.q[j];
+      qvel[dof[j]] = s.dq[j];
+    }
+    set_state(qpos);
+    task_jacobians();
+    // The base's linear-velocity columns of a point Jacobian are the identity (world frame).
+    Eigen::Vector3d mid = Eigen::Vector3d::Zero(), vmid = Eigen::Vector3d::Zero();
+    int planted = 0;
+    for (int i = 0; i < 2; ++i) {
+      if (!stance(i)) continue;
+      mid += point(foot[i], kSole);
+      vmid += Jfoot.middleRows(6 * i, 3) * qvel;
+      ++planted;
+    }
+    mid /= planted;
+    vmid /= planted;
+    qpos.head<3>() = -mid;
+    qvel.head<3>() = -vmid;
+    // J-dot times v by a forward difference along the motion.
+    constexpr double kStep = 1e-4;
+    Eigen::VectorXd ahead = qpos;
+    mj_integratePos(m, ahead.data(), qvel.data(), kStep);
+    set_state(ahead);
+    task_jacobians();
+    dJv_foot = Jfoot * qvel;
+    dJv_com = Jcom * qvel;
+    dJv_pel = Jpel * qvel;
+    set_state(qpos);
+    task_jacobians();
+    dJv_foot = (dJv_foot - Jfoot * qvel) / kStep;
+    dJv_com = (dJv_com - Jcom * qvel) / kStep;
+    dJv_pel = (dJv_pel - Jpel * qvel) / kStep;
+    for (int i = 0; i < 2; ++i)
+      for (int k = 0; k < kPointsPerFoot; ++k) point_jacobian(foot[i], kContact[k], Jc, 3 * (kPointsPerFoot * i + k), false);
+    mj_crb(m, d);
+    std::vector<double> dense(nv * nv);
+    mj_fullM(m, dense.data(), d->qM);
+    M = Eigen::Map<RowMatrix>(dense.data(), nv, nv);
+    mj_comVel(m, d);
+    mj_rne(m, d, 0, h.data());
+    for (int k = 0; k < nv; ++k) h[k] += m->dof_damping[k] * qvel[k];  // passive damping
+  }
+
+  // The box around the planted feet's contact points, in the heading frame Rh.
+  void support_box(const Eigen::Matrix3d& Rh, Eigen::Vector2d* lo, Eigen::Vector2d* hi) const {
+    *lo = Eigen::Vector2d::Constant(1e9);
+    *hi = Eigen::Vector2d::Constant(-1e9);
+    for (int i = 0; i < 2; ++i) {
+      if (!stance(i)) continue;
+      for (int k = 0; k < kPointsPerFoot; ++k) {
+        const Eigen::Vector2d c = (Rh.transpose() * point(foot[i], kContact[k])).head<2>();
+        *lo = lo->cwiseMin(c);
+        *hi = hi->cwiseMax(c);
+      }
+    }
+  }
+
+  // A recovery step when the capture point has left the feet: the foot on the side it left by
+  // (or the less loaded one for a push straight ahead or back) goes to where the capture point
+  // will be at touchdown, plus an overshoot, within the leg's reach.
+  bool maybe_start_step(const TsidOptions& o, const Eigen::VectorXd& forces) {
+    const Eigen::Matrix3d Rh = rot_z(feet_heading(body_rot(foot[0]), body_rot(foot[1])));
+    Eigen::Vector2d lo, hi;
+    support_box(Rh, &lo, &hi);
+    const Eigen::Vector3d com = Eigen::Map<const Eigen::Vector3d>(d->subtree_com + 3 * pelvis);
+    const Eigen::Vector3d com_vel = Jcom * qvel;
+    const double w0 = std::sqrt(kGravity / std::max(0.3, com.z()));
+    Eigen::Vector3d xi = com + com_vel / w0;
+    xi.z() = 0;
+    const Eigen::Vector2d xh = (Rh.transpose() * xi).head<2>();
+    const Eigen::Vector2d outside = (xh - hi).cwiseMax(0.0) + (lo - xh).cwiseMax(0.0);
+    if (outside.norm() < o.step_trigger_m) return false;
+    double load[2] = {0, 0};
+    for (int i = 0; i < 2; ++i)
+      for (int k = 0; k < kPointsPerFoot; ++k) load[i] += forces[3 * (kPointsPerFoot * i + k) + 2];
+    const int swing = xh.y() > hi.y() ? 0 : xh.y() < lo.y() ? 1 : load[0] <= load[1] ? 0 : 1;
+    const int st = 1 - swing;
+    const Eigen::Vector3d p_st = point(foot[st], kSole), p_sw = point(foot[swing], kSole);
+    Eigen::Vector3d at_touchdown = p_st + (xi - p_st) * std::exp(w0 * o.step_duration_s);
+    at_touchdown.z() = p_st.z();
+    const Eigen::Vector3d rel = Rh.transpose() * (at_touchdown - p_st), now = Rh.transpose() * (p_sw - p_st);
+    const double side = swing == 0 ? 1.0 : -1.0;
+    const double dx = std::clamp(rel.x() + std::copysign(o.step_overshoot_m, rel.x()), -o.max_step_m, o.max_step_m);
+    const double dy = side * std::clamp(std::max(side * now.y(), side * rel.y() + o.step_overshoot_m), o.min_step_width_m,
+                                        o.max_step_width_m);
+    step.active = true;
+    step.swing = swing;
+    step.t = 0;
+    step.duration = o.step_duration_s;
+    step.from = p_sw - p_st;
+    step.to = Rh * Eigen::Vector3d(dx, dy, 0.0);
+    step.to.z() = -o.touchdown_depth_m;
+    step.rot = body_rot(foot[swing]);
+    ++steps;
+    return true;
+  }
+  long steps = 0;
+
+  // The reference's feet, filtered: the frame the reference is carried from onto the robot's
+  // feet. A reference step moves it over anchor_tau_s instead of at once, so the pelvis and CoM
+  // targets follow weight shifts but not the feet the robot cannot move.
+  bool anchored = false;
+  Eigen::Vector3d anchor_mid = Eigen::Vector3d::Zero();
+  double anchor_heading = 0;
+
+  void reference_fk(const RefFrame& f) {
+    robot::forward_kinematics(model, Eigen::Vector3d::Zero(), f.root_rot, f.q, &ref_data);
+  }
+  void update_anchor(const RefFrame& f, double alpha) {
+    reference_fk(f);
+    const Eigen::Vector3d mid = 0.5 * (ref_data.xpos[ref_foot[0]] + ref_data.xmat[ref_foot[0]] * kSole +
+                                       ref_data.xpos[ref_foot[1]] + ref_data.xmat[ref_foot[1]] * kSole);
+    const double heading = feet_heading(ref_data.xmat[ref_foot[0]], ref_data.xmat[ref_foot[1]]);
+    if (!anchored) {
+      anchor_mid = mid;
+      anchor_heading = heading;
+      anchored = true;
+      return;
+    }
+    // Only the horizontal position and the heading are filtered: the feet's height below the
+    // pelvis is the reference's pelvis height.
+    anchor_mid.head<2>() += alpha * (mid - anchor_mid).head<2>();
+    anchor_mid.z() = mid.z();
+    anchor_heading += alpha * std::remainder(heading - anchor_heading, 2 * M_PI);
+  }
+  RelativePose reference_pose(const RefFrame& f) {
+    reference_fk(f);
+    const Eigen::Matrix3d Rt = rot_z(-anchor_heading);
+    RelativePose p;
+    p.pelvis = Rt * (ref_data.xpos[0] - anchor_mid);
+    p.pelvis_rot = Rt * ref_data.xmat[0];
+    p.com = Rt * (robot::center_of_mass(model, ref_data) - anchor_mid);
+    return p;
+  }
+};
+
+TsidController::TsidController(const robot::RobotModel& model, const JointGains& gains, TsidOptions options)
+    : impl_(std::make_unique<Impl>(model, gains)), options_(options) {
+  diag_.tau = Eigen::VectorXd::Zero(model.nq());
+  diag_.forces = Eigen::VectorXd::Zero(3 * kPoints);
+}
+
+TsidController::~TsidController() = default;
+
+void TsidController::reset() {
+  impl_->have_last = false;
+  impl_->step = Impl::Step{};
+  impl_->clock = 0;
+  impl_->anchored = false;
+  diag_.qp_failures = 0;
+}
+
+robot::MotorCommand TsidController::command(const robot::LowState& s, const QueueOutput& refs, const JointGains& gains) {
+  Impl& I = *impl_;
+  const TsidOptions& o = options_;
+  const int n = I.n, nv = I.nv, nx = I.nx;
+  if (s.q.size() != n || s.dq.size() != n) throw std::invalid_argument("whole-body tracker: state has the wrong size");
+  if (refs.window.empty()) throw std::invalid_argument("whole-body tracker: empty reference window");
+  I.clock += 1.0 / o.reference_fps;
+  if (I.step.active) {
+    I.step.t += 1.0 / o.reference_fps;
+    if (I.step.t > I.step.duration + 1e-9) {  // touchdown: both feet planted again
+      I.step.active = false;
+      I.step.rest_until = I.clock + o.step_rest_s;
+    }
+  }
+  I.estimate_and_evaluate(s);
+  if (o.recovery_steps && !I.step.active && I.clock >= I.step.rest_until && I.maybe_start_step(o, diag_.forces))
+    I.estimate_and_evaluate(s);  // the stance foot alone is the origin now
+  diag_.stepping = I.step.active;
+  diag_.steps = I.steps;
+
+  // Targets: the reference a little ahead, its pelvis and CoM carried from its feet onto ours.
+  const RefFrame& r0 = refs.window[0];
+  const RefFrame& r1 = refs.window[std::min<std::size_t>(1, refs.window.size() - 1)];
+  const double w = std::clamp(o.lead_s * o.reference_fps, 0.0, 1.0);
+  I.update_anchor(r0, std::clamp(1.0 / (o.anchor_tau_s * o.reference_fps), 0.0, 1.0));
+  const RelativePose p0 = I.reference_pose(r0), p1 = I.reference_pose(r1);
+  const double heading = feet_heading(I.body_rot(I.foot[0]), I.body_rot(I.foot[1]));
+  const Eigen::Matrix3d Rh = rot_z(heading);
+  const Eigen::Vector3d com_ref = Rh * ((1 - w) * p0.com + w * p1.com);
+  const Eigen::Vector3d com_vel_ref = Rh * (p1.com - p0.com) * o.reference_fps;
+  const double height_ref = (1 - w) * p0.pelvis.z() + w * p1.pelvis.z();
+  const double height_vel_ref = (p1.pelvis.z() - p0.pelvis.z()) * o.reference_fps;
+  const Eigen::Matrix3d R_ref = Rh * p0.pelvis_rot;
+  const Eigen::Vector3d omega_ref =
+      Rh * motion::matrix_to_axis_angle(p1.pelvis_rot * p0.pelvis_rot.transpose()) * o.reference_fps;
+
+  // The support polygon in the feet's heading frame (box around the planted feet's contact points).
+  Eigen::Vector2d lo, hi;
+  I.support_box(Rh, &lo, &hi);
+  Eigen::Vector3d com_target = Rh.transpose() * com_ref;  // heading frame
+  const Eigen::Vector2d inner_lo = lo.array() + o.support_margin, inner_hi = hi.array() - o.support_margin;
+  for (int k = 0; k < 2; ++k) com_target[k] = std::clamp(com_target[k], inner_lo[k], std::max(inner_lo[k], inner_hi[k]));
+  diag_.com_clamp_m = (com_target - Rh.transpose() * com_ref).head<2>().norm();
+  com_target = Rh * com_target;
+
+  // Current task quantities.
+  const Eigen::Vector3d com = Eigen::Map<const Eigen::Vector3d>(I.d->subtree_com + 3 * I.pelvis);
+  const Eigen::Vector3d com_vel = I.Jcom * I.qvel;
+  const Eigen::Vector3d pel_vel = I.Jpel.topRows(3) * I.qvel;
+  const Eigen::Vector3d omega = I.Jpel.bottomRows(3) * I.qvel;
+  const double height = I.qpos[2];
+  const Eigen::Matrix3d R = I.body_rot(I.pelvis);
+  diag_.com = com;
+  diag_.com_target = com_target;
+  diag_.com_reference = com_ref;
+
+  // Objective 1/2 x'Hx + g'x from weighted rows  w (A x - b).
+  QpProblem qp;
+  qp.H = Eigen::MatrixXd::Zero(nx, nx);
+  qp.g = Eigen::VectorXd::Zero(nx);
+  auto add_rows = [&](const Eigen::MatrixXd& A, const Eigen::VectorXd& b, double weight) {
+    const double w2 = weight * weight;
+    qp.H.topLeftCorner(nv, nv).noalias() += w2 * A.transpose() * A;
+    qp.g.head(nv).noalias() -= w2 * A.transpose() * b;
+  };
+  // Balance on the divergent component of motion xi = c + c'/w (capture point): the centre of
+  // pressure that brings xi back to its target, clamped into the feet, and the CoM acceleration
+  // the linear inverted pendulum gets from it, so the CoM task never asks for more than the
+  // feet can push.
+  const double omega0 = std::sqrt(kGravity / std::max(0.3, com.z()));
+  const Eigen::Vector2d xi = com.head<2>() + com_vel.head<2>() / omega0;
+  const bool clamped = diag_.com_clamp_m > 1e-9;
+  Eigen::Vector2d xi_ref = com_target.head<2>();
+  if (!clamped) xi_ref += com_vel_ref.head<2>() / omega0;
+  if (I.step.active) xi_ref = 0.5 * I.step.to.head<2>();  // towards the middle of the coming support
+  Eigen::Vector2d cop = Rh.topLeftCorner<2, 2>().transpose() * (xi + (o.dcm_gain / omega0) * (xi - xi_ref));
+  // Past the feet the pendulum alone cannot stop the CoM: the part of the request beyond the
+  // support (up to cop_reach) is left to angular momentum (the hip strategy: the QP turns the
+  // torso and arms, at the cost of their tasks).
+  for (int k = 0; k < 2; ++k) cop[k] = std::clamp(cop[k], lo[k] + o.cop_margin - o.cop_reach, hi[k] - o.cop_margin + o.cop_reach);
+  cop = Rh.topLeftCorner<2, 2>() * cop;
+  diag_.cop = cop;
+  const Eigen::Vector2d com_acc = omega0 * omega0 * (com.head<2>() - cop);
+  add_rows(I.Jcom.topRows(2), com_acc - I.dJv_com.head<2>(), o.com_weight);
+  const double z_acc = o.height_kp * (height_ref - height) + o.height_kd * (height_vel_ref - pel_vel.z());
+  add_rows(I.Jpel.row(2), Eigen::VectorXd::Constant(1, z_acc - I.dJv_pel[2]), o.height_weight);
+  Eigen::Vector3d rot_err = motion::matrix_to_axis_angle(R_ref * R.transpose());
+  if (rot_err.norm() > o.max_posture_error) rot_err *= o.max_posture_error / rot_err.norm();
+  const Eigen::Vector3d ang_acc = o.orientation_kp * rot_err + o.orientation_kd * (omega_ref - omega);
+  add_rows(I.Jpel.bottomRows(3), ang_acc - I.dJv_pel.tail<3>(), o.orientation_weight);
+  if (I.step.active) {  // the swing foot along a minimum-jerk path with a lift
+    const int sw = I.step.swing;
+    const double T = I.step.duration, x = std::clamp(I.step.t / T, 0.0, 1.0);
+    const double b = x * x * x * (10 - 15 * x + 6 * x * x), db = 30 * x * x * (1 - x) * (1 - x) / T,
+                 ddb = 60 * x * (1 - 3 * x + 2 * x * x) / (T * T);
+    const Eigen::Vector3d span = I.step.to - I.step.from;
+    const double hgt = o.step_height_m;
+    Eigen::Vector3d p_des = I.step.from + span * b, v_des = span * db, a_des = span * ddb;
+    p_des.z() += 16 * hgt * x * x * (1 - x) * (1 - x);
+    v_des.z() += 32 * hgt * x * (1 - x) * (1 - 2 * x) / T;
+    a_des.z() += 32 * hgt * (1 - 6 * x + 6 * x * x) / (T * T);
+    const Eigen::Vector3d p = I.point(I.foot[sw], kSole);
+    const Eigen::VectorXd v6 = I.Jfoot.middleRows(6 * sw, 6) * I.qvel;
+    Eigen::VectorXd acc6(6);
+    acc6.head<3>() = a_des + o.swing_kp * (p_des - p) + o.swing_kd * (v_des - v6.head<3>());
+    acc6.tail<3>() = o.swing_kp * motion::matrix_to_axis_angle(I.step.rot * I.body_rot(I.foot[sw]).transpose()) -
+                     o.swing_kd * v6.tail<3>();
+    add_rows(I.Jfoot.middleRows(6 * sw, 6), acc6 - I.dJv_foot.segment(6 * sw, 6), o.swing_weight);
+  }
+  for (int j = 0; j < n; ++j) {
+    const double q_ref = (1 - w) * r0.q[j] + w * r1.q[j];
+    const double dq_ref = (1 - w) * r0.dq[j] + w * r1.dq[j];
+    const double ddq_ref = (r1.dq[j] - r0.dq[j]) * o.reference_fps;
+    // The error saturates: a reference the feet cannot follow asks for a bounded acceleration.
+    const double e = std::clamp(q_ref - s.q[j], -o.max_posture_error, o.max_posture_error);
+    const double acc = ddq_ref + o.posture_kp * e + o.posture_kd * (dq_ref - s.dq[j]);
+    const JointGroup g = gains.group[j];
+    double wj = g == JointGroup::kLegs ? o.leg_weight : g == JointGroup::kWaist ? o.waist_weight : o.arm_weight;
+    if (I.step.active && I.leg_side[j] == I.step.swing) wj = o.swing_leg_weight;
+    qp.H(I.dof[j], I.dof[j]) += wj * wj;
+    qp.g[I.dof[j]] -= wj * wj * acc;
+  }
+  const double total_mass = mj_getTotalmass(I.m);
+  const double wf2 = o.force_weight * o.force_weight, wa2 = o.acceleration_weight * o.acceleration_weight;
+  for (int k = 0; k < kPoints; ++k) {
+    for (int c = 0; c < 3; ++c) qp.H(nv + 3 * k + c, nv + 3 * k + c) += wf2;
+    qp.g[nv + 3 * k + 2] -= wf2 * total_mass * kGravity / (I.step.active ? kPointsPerFoot : kPoints);
+  }
+  qp.H.topLeftCorner(nv, nv).diagonal().array() += wa2;
+
+  // Equalities: the floating base's dynamics; both feet at rest.
+  // A swing foot has no contact forces instead.
+  const int ne = I.step.active ? 6 + 6 + 3 * kPointsPerFoot : 18;
+  qp.A = Eigen::MatrixXd::Zero(ne, nx);
+  qp.b = Eigen::VectorXd::Zero(ne);
+  qp.A.topLeftCorner(6, nv) = I.M.topRows(6);
+  qp.A.topRightCorner(6, 3 * kPoints) = -I.Jc.leftCols(6).transpose();
+  qp.b.head(6) = -I.h.head(6);
+  int row = 6;
+  for (int i = 0; i < 2; ++i) {
+    if (I.stance(i)) {
+      qp.A.block(row, 0, 6, nv) = I.Jfoot.middleRows(6 * i, 6);
+      qp.b.segment(row, 6) = -I.dJv_foot.segment(6 * i, 6) - o.foot_damping * (I.Jfoot.middleRows(6 * i, 6) * I.qvel);
+      row += 6;
+    } else {
+      for (int c = 0; c < 3 * kPointsPerFoot; ++c) qp.A(row++, nv + 3 * kPointsPerFoot * i + c) = 1;
+    }
+  }
+
+  // Inequalities: friction pyramids with a minimum normal force; torque limits.
+  const int nf = 5 * kPoints;
+  qp.C = Eigen::MatrixXd::Zero(nf + 4 * n, nx);
+  qp.d = Eigen::VectorXd::Zero(nf + 4 * n);
+  for (int k = 0; k < kPoints; ++k) {
+    const int c = nv + 3 * k, r = 5 * k;
+    if (!I.stance(k / kPointsPerFoot)) {  // its forces are zero: rows that always hold
+      qp.d.segment(r, 5).setConstant(-1);
+      continue;
+    }
+    qp.C(r, c + 2) = 1;
+    qp.d[r] = o.min_normal_force;
+    for (int a = 0; a < 2; ++a)
+      for (int sgn : {-1, 1}) {
+        const int row = r + 1 + 2 * a + (sgn > 0);
+        qp.C(row, c + 2) = o.friction;
+        qp.C(row, c + a) = sgn;
+      }
+  }
+  for (int j = 0; j < n; ++j) {
+    const int dj = I.dof[j];
+    const double lim = std::isfinite(I.effort[j]) ? o.torque_margin * I.effort[j] : 1e6;
+    // tau_j = M_j qdd + h_j - Jc_j' f
+    Eigen::RowVectorXd row(nx);
+    row.head(nv) = I.M.row(dj);
+    row.tail(3 * kPoints) = -I.Jc.col(dj).transpose();
+    qp.C.row(nf + 2 * j) = -row;  // tau_j <= lim
+    qp.d[nf + 2 * j] = I.h[dj] - lim;
+    qp.C.row(nf + 2 * j + 1) = row;  // tau_j >= -lim
+    qp.d[nf + 2 * j + 1] = -lim - I.h[dj];
+  }
+
+  // Joint limits: the position a control period ahead stays in range (mink's configuration
+  // limit, in acceleration form); a joint already past its limit may at most stop.
+  const double hl = 1.0 / o.reference_fps, h2 = 0.5 * hl * hl;
+  for (int j = 0; j < n; ++j) {
+    const robot::Joint& jt = I.model.joints[j];
+    if (!jt.limited()) continue;
+    const int dj = I.dof[j], r = nf + 2 * n + 2 * j;
+    const double drift = s.q[j] + s.dq[j] * hl;
+    qp.C(r, dj) = h2;  // q + dq h + h2 qdd >= lower
+    qp.d[r] = std::min(jt.lower - drift, -s.dq[j] * hl * (s.dq[j] < 0 ? 1.0 : 0.0));
+    qp.C(r + 1, dj) = -h2;  // ... <= upper
+    qp.d[r + 1] = std::min(drift - jt.upper, s.dq[j] * hl * (s.dq[j] > 0 ? 1.0 : 0.0));
+  }
+
+  const auto t0 = std::chrono::steady_clock::now();
+  QpResult res = solve_qp(qp);
+  if (res.status != QpStatus::kSolved) {  // without the torque and joint limits (the clamps below hold)
+    qp.C.conservativeResize(nf, Eigen::NoChange);
+    qp.d.conservativeResize(nf);
+    res = solve_qp(qp);
+  }
+  diag_.solve_us = std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count();
+  diag_.qp_iterations = res.iterations;
+  if (res.status != QpStatus::kSolved) {
+    ++diag_.qp_failures;
+    if (I.have_last) return I.last;
+    return action_to_command(gains, Eigen::VectorXd::Zero(n));  // the default pose
+  }
+
+  const Eigen::VectorXd qdd = res.x.head(nv), f = res.x.tail(3 * kPoints);
+  robot::MotorCommand cmd = robot::MotorCommand::zero(n);
+  const double th = o.plan_ahead_s;
+  for (int j = 0; j < n; ++j) {
+    const int dj = I.dof[j];
+    double tau = I.M.row(dj).dot(qdd) + I.h[dj] - I.Jc.col(dj).dot(f);
+    if (std::isfinite(I.effort[j])) tau = std::clamp(tau, -I.effort[j], I.effort[j]);
+    diag_.tau[j] = tau;
+    cmd.tau[j] = tau;
+    const robot::Joint& jt = I.model.joints[j];
+    cmd.q[j] = std::clamp(s.q[j] + s.dq[j] * th + 0.5 * qdd[dj] * th * th, jt.lower, jt.upper);
+    cmd.dq[j] = s.dq[j] + qdd[dj] * th;
+    cmd.kp[j] = gains.kp[j];
+    cmd.kd[j] = gains.kd[j];
+  }
+  diag_.forces = f;
+  I.last = cmd;
+  I.have_last = true;
+  return cmd;
+}
+
+}  // namespace sh::control
