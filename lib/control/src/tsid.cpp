@@ -295,6 +295,211 @@ struct TsidController::Impl {
     p.com = Rt * (robot::center_of_mass(model, ref_data) - anchor_mid);
     return p;
   }
+
+  // This tick's task targets, in the estimate's frame (origin at the planted soles).
+  struct Targets {
+    RefFrame r0, r1;  // the reference now and one frame on
+    double w = 0;     // the look-ahead between them
+    Eigen::Matrix3d Rh = Eigen::Matrix3d::Identity();  // the feet's heading
+    Eigen::Vector2d lo, hi;                             // the support box in the heading frame
+    Eigen::Vector3d com_target, com_vel_ref;
+    double height_ref = 0, height_vel_ref = 0;
+    Eigen::Matrix3d R_ref;
+    Eigen::Vector3d omega_ref;
+  };
+
+  Targets targets(const QueueOutput& refs, const TsidOptions& o, TsidDiagnostics* diag) {
+    Targets t;
+    // The reference a little ahead, its pelvis and CoM carried from its feet onto ours.
+    t.r0 = refs.window[0];
+    t.r1 = refs.window[std::min<std::size_t>(1, refs.window.size() - 1)];
+    t.w = std::clamp(o.lead_s * o.reference_fps, 0.0, 1.0);
+    const double w = t.w;
+    update_anchor(t.r0, std::clamp(1.0 / (o.anchor_tau_s * o.reference_fps), 0.0, 1.0));
+    const RelativePose p0 = reference_pose(t.r0), p1 = reference_pose(t.r1);
+    t.Rh = rot_z(feet_heading(body_rot(foot[0]), body_rot(foot[1])));
+    const Eigen::Matrix3d& Rh = t.Rh;
+    const Eigen::Vector3d com_ref = Rh * ((1 - w) * p0.com + w * p1.com);
+    t.com_vel_ref = Rh * (p1.com - p0.com) * o.reference_fps;
+    t.height_ref = (1 - w) * p0.pelvis.z() + w * p1.pelvis.z();
+    t.height_vel_ref = (p1.pelvis.z() - p0.pelvis.z()) * o.reference_fps;
+    t.R_ref = Rh * p0.pelvis_rot;
+    t.omega_ref = Rh * motion::matrix_to_axis_angle(p1.pelvis_rot * p0.pelvis_rot.transpose()) * o.reference_fps;
+    // The CoM target stays inside the planted feet's box, shrunk by the margin.
+    support_box(Rh, &t.lo, &t.hi);
+    Eigen::Vector3d c = Rh.transpose() * com_ref;
+    const Eigen::Vector2d inner_lo = t.lo.array() + o.support_margin, inner_hi = t.hi.array() - o.support_margin;
+    for (int k = 0; k < 2; ++k) c[k] = std::clamp(c[k], inner_lo[k], std::max(inner_lo[k], inner_hi[k]));
+    diag->com_clamp_m = (c - Rh.transpose() * com_ref).head<2>().norm();
+    t.com_target = Rh * c;
+    diag->com_reference = com_ref;
+    diag->com_target = t.com_target;
+    return t;
+  }
+
+  // Objective 1/2 x'Hx + g'x from weighted rows  w (A x - b): balance, pelvis, swing foot,
+  // joints, regularisers.
+  void objective(const Targets& t, const robot::LowState& s, const JointGains& gains, const TsidOptions& o,
+                 TsidDiagnostics* diag, QpProblem* qp_out) {
+    QpProblem& qp = *qp_out;
+    const RefFrame& r0 = t.r0;
+    const RefFrame& r1 = t.r1;
+    const double w = t.w;
+    const Eigen::Matrix3d& Rh = t.Rh;
+    const Eigen::Vector2d& lo = t.lo;
+    const Eigen::Vector2d& hi = t.hi;
+    const Eigen::Vector3d& com_target = t.com_target;
+    const Eigen::Vector3d& com_vel_ref = t.com_vel_ref;
+    const Eigen::Matrix3d& R_ref = t.R_ref;
+    const Eigen::Vector3d& omega_ref = t.omega_ref;
+    const double height_ref = t.height_ref, height_vel_ref = t.height_vel_ref;
+    const Eigen::Vector3d com = Eigen::Map<const Eigen::Vector3d>(d->subtree_com + 3 * pelvis);
+    const Eigen::Vector3d com_vel = Jcom * qvel;
+    const Eigen::Vector3d pel_vel = Jpel.topRows(3) * qvel;
+    const Eigen::Vector3d omega = Jpel.bottomRows(3) * qvel;
+    const double height = qpos[2];
+    const Eigen::Matrix3d R = body_rot(pelvis);
+    diag->com = com;
+    auto add_rows = [&](const Eigen::MatrixXd& A, const Eigen::VectorXd& b, double weight) {
+      const double w2 = weight * weight;
+      qp.H.topLeftCorner(nv, nv).noalias() += w2 * A.transpose() * A;
+      qp.g.head(nv).noalias() -= w2 * A.transpose() * b;
+    };
+    // Balance on the divergent component of motion xi = c + c'/w (capture point): the centre of
+    // pressure that brings xi back to its target, clamped into the feet, and the CoM acceleration
+    // the linear inverted pendulum gets from it, so the CoM task never asks for more than the
+    // feet can push.
+    const double omega0 = std::sqrt(kGravity / std::max(0.3, com.z()));
+    const Eigen::Vector2d xi = com.head<2>() + com_vel.head<2>() / omega0;
+    const bool clamped = diag->com_clamp_m > 1e-9;
+    Eigen::Vector2d xi_ref = com_target.head<2>();
+    if (!clamped) xi_ref += com_vel_ref.head<2>() / omega0;
+    if (step.active) xi_ref = 0.5 * step.to.head<2>();  // towards the middle of the coming support
+    Eigen::Vector2d cop = Rh.topLeftCorner<2, 2>().transpose() * (xi + (o.dcm_gain / omega0) * (xi - xi_ref));
+    // Past the feet the pendulum alone cannot stop the CoM: the part of the request beyond the
+    // support (up to cop_reach) is left to angular momentum (the hip strategy: the QP turns the
+    // torso and arms, at the cost of their tasks).
+    for (int k = 0; k < 2; ++k) cop[k] = std::clamp(cop[k], lo[k] + o.cop_margin - o.cop_reach, hi[k] - o.cop_margin + o.cop_reach);
+    cop = Rh.topLeftCorner<2, 2>() * cop;
+    diag->cop = cop;
+    const Eigen::Vector2d com_acc = omega0 * omega0 * (com.head<2>() - cop);
+    add_rows(Jcom.topRows(2), com_acc - dJv_com.head<2>(), o.com_weight);
+    const double z_acc = o.height_kp * (height_ref - height) + o.height_kd * (height_vel_ref - pel_vel.z());
+    add_rows(Jpel.row(2), Eigen::VectorXd::Constant(1, z_acc - dJv_pel[2]), o.height_weight);
+    Eigen::Vector3d rot_err = motion::matrix_to_axis_angle(R_ref * R.transpose());
+    if (rot_err.norm() > o.max_posture_error) rot_err *= o.max_posture_error / rot_err.norm();
+    const Eigen::Vector3d ang_acc = o.orientation_kp * rot_err + o.orientation_kd * (omega_ref - omega);
+    add_rows(Jpel.bottomRows(3), ang_acc - dJv_pel.tail<3>(), o.orientation_weight);
+    if (step.active) {  // the swing foot along a minimum-jerk path with a lift
+      const int sw = step.swing;
+      const double T = step.duration, x = std::clamp(step.t / T, 0.0, 1.0);
+      const double b = x * x * x * (10 - 15 * x + 6 * x * x), db = 30 * x * x * (1 - x) * (1 - x) / T,
+                   ddb = 60 * x * (1 - 3 * x + 2 * x * x) / (T * T);
+      const Eigen::Vector3d span = step.to - step.from;
+      const double hgt = o.step_height_m;
+      Eigen::Vector3d p_des = step.from + span * b, v_des = span * db, a_des = span * ddb;
+      p_des.z() += 16 * hgt * x * x * (1 - x) * (1 - x);
+      v_des.z() += 32 * hgt * x * (1 - x) * (1 - 2 * x) / T;
+      a_des.z() += 32 * hgt * (1 - 6 * x + 6 * x * x) / (T * T);
+      const Eigen::Vector3d p = point(foot[sw], kSole);
+      const Eigen::VectorXd v6 = Jfoot.middleRows(6 * sw, 6) * qvel;
+      Eigen::VectorXd acc6(6);
+      acc6.head<3>() = a_des + o.swing_kp * (p_des - p) + o.swing_kd * (v_des - v6.head<3>());
+      acc6.tail<3>() = o.swing_kp * motion::matrix_to_axis_angle(step.rot * body_rot(foot[sw]).transpose()) -
+                       o.swing_kd * v6.tail<3>();
+      add_rows(Jfoot.middleRows(6 * sw, 6), acc6 - dJv_foot.segment(6 * sw, 6), o.swing_weight);
+    }
+    for (int j = 0; j < n; ++j) {
+      const double q_ref = (1 - w) * r0.q[j] + w * r1.q[j];
+      const double dq_ref = (1 - w) * r0.dq[j] + w * r1.dq[j];
+      const double ddq_ref = (r1.dq[j] - r0.dq[j]) * o.reference_fps;
+      // The error saturates: a reference the feet cannot follow asks for a bounded acceleration.
+      const double e = std::clamp(q_ref - s.q[j], -o.max_posture_error, o.max_posture_error);
+      const double acc = ddq_ref + o.posture_kp * e + o.posture_kd * (dq_ref - s.dq[j]);
+      const JointGroup g = gains.group[j];
+      double wj = g == JointGroup::kLegs ? o.leg_weight : g == JointGroup::kWaist ? o.waist_weight : o.arm_weight;
+      if (step.active && leg_side[j] == step.swing) wj = o.swing_leg_weight;
+      qp.H(dof[j], dof[j]) += wj * wj;
+      qp.g[dof[j]] -= wj * wj * acc;
+    }
+    const double total_mass = mj_getTotalmass(m);
+    const double wf2 = o.force_weight * o.force_weight, wa2 = o.acceleration_weight * o.acceleration_weight;
+    for (int k = 0; k < kPoints; ++k) {
+      for (int c = 0; c < 3; ++c) qp.H(nv + 3 * k + c, nv + 3 * k + c) += wf2;
+      qp.g[nv + 3 * k + 2] -= wf2 * total_mass * kGravity / (step.active ? kPointsPerFoot : kPoints);
+    }
+    qp.H.topLeftCorner(nv, nv).diagonal().array() += wa2;
+
+  }
+
+  // Equalities: the floating base's dynamics, planted feet at rest, a swing foot without forces.
+  // Inequalities: friction pyramids with a minimum normal force, torque and joint limits.
+  void constraints(const robot::LowState& s, const TsidOptions& o, QpProblem* qp_out) {
+    QpProblem& qp = *qp_out;
+    const int ne = step.active ? 6 + 6 + 3 * kPointsPerFoot : 18;
+    qp.A = Eigen::MatrixXd::Zero(ne, nx);
+    qp.b = Eigen::VectorXd::Zero(ne);
+    qp.A.topLeftCorner(6, nv) = M.topRows(6);
+    qp.A.topRightCorner(6, 3 * kPoints) = -Jc.leftCols(6).transpose();
+    qp.b.head(6) = -h.head(6);
+    int row = 6;
+    for (int i = 0; i < 2; ++i) {
+      if (stance(i)) {
+        qp.A.block(row, 0, 6, nv) = Jfoot.middleRows(6 * i, 6);
+        qp.b.segment(row, 6) = -dJv_foot.segment(6 * i, 6) - o.foot_damping * (Jfoot.middleRows(6 * i, 6) * qvel);
+        row += 6;
+      } else {
+        for (int c = 0; c < 3 * kPointsPerFoot; ++c) qp.A(row++, nv + 3 * kPointsPerFoot * i + c) = 1;
+      }
+    }
+
+    // Inequalities: friction pyramids with a minimum normal force; torque limits.
+    const int nf = 5 * kPoints;
+    qp.C = Eigen::MatrixXd::Zero(nf + 4 * n, nx);
+    qp.d = Eigen::VectorXd::Zero(nf + 4 * n);
+    for (int k = 0; k < kPoints; ++k) {
+      const int c = nv + 3 * k, r = 5 * k;
+      if (!stance(k / kPointsPerFoot)) {  // its forces are zero: rows that always hold
+        qp.d.segment(r, 5).setConstant(-1);
+        continue;
+      }
+      qp.C(r, c + 2) = 1;
+      qp.d[r] = o.min_normal_force;
+      for (int a = 0; a < 2; ++a)
+        for (int sgn : {-1, 1}) {
+          const int row = r + 1 + 2 * a + (sgn > 0);
+          qp.C(row, c + 2) = o.friction;
+          qp.C(row, c + a) = sgn;
+        }
+    }
+    for (int j = 0; j < n; ++j) {
+      const int dj = dof[j];
+      const double lim = std::isfinite(effort[j]) ? o.torque_margin * effort[j] : 1e6;
+      // tau_j = M_j qdd + h_j - Jc_j' f
+      Eigen::RowVectorXd row(nx);
+      row.head(nv) = M.row(dj);
+      row.tail(3 * kPoints) = -Jc.col(dj).transpose();
+      qp.C.row(nf + 2 * j) = -row;  // tau_j <= lim
+      qp.d[nf + 2 * j] = h[dj] - lim;
+      qp.C.row(nf + 2 * j + 1) = row;  // tau_j >= -lim
+      qp.d[nf + 2 * j + 1] = -lim - h[dj];
+    }
+
+    // Joint limits: the position a control period ahead stays in range (mink's configuration
+    // limit, in acceleration form); a joint already past its limit may at most stop.
+    const double hl = 1.0 / o.reference_fps, h2 = 0.5 * hl * hl;
+    for (int j = 0; j < n; ++j) {
+      const robot::Joint& jt = model.joints[j];
+      if (!jt.limited()) continue;
+      const int dj = dof[j], r = nf + 2 * n + 2 * j;
+      const double drift = s.q[j] + s.dq[j] * hl;
+      qp.C(r, dj) = h2;  // q + dq h + h2 qdd >= lower
+      qp.d[r] = std::min(jt.lower - drift, -s.dq[j] * hl * (s.dq[j] < 0 ? 1.0 : 0.0));
+      qp.C(r + 1, dj) = -h2;  // ... <= upper
+      qp.d[r + 1] = std::min(drift - jt.upper, s.dq[j] * hl * (s.dq[j] > 0 ? 1.0 : 0.0));
+    }
+
+  }
 };
 
 TsidController::TsidController(const robot::RobotModel& model, const JointGains& gains, TsidOptions options)
@@ -333,181 +538,12 @@ robot::MotorCommand TsidController::command(const robot::LowState& s, const Queu
   diag_.stepping = I.step.active;
   diag_.steps = I.steps;
 
-  // Targets: the reference a little ahead, its pelvis and CoM carried from its feet onto ours.
-  const RefFrame& r0 = refs.window[0];
-  const RefFrame& r1 = refs.window[std::min<std::size_t>(1, refs.window.size() - 1)];
-  const double w = std::clamp(o.lead_s * o.reference_fps, 0.0, 1.0);
-  I.update_anchor(r0, std::clamp(1.0 / (o.anchor_tau_s * o.reference_fps), 0.0, 1.0));
-  const RelativePose p0 = I.reference_pose(r0), p1 = I.reference_pose(r1);
-  const double heading = feet_heading(I.body_rot(I.foot[0]), I.body_rot(I.foot[1]));
-  const Eigen::Matrix3d Rh = rot_z(heading);
-  const Eigen::Vector3d com_ref = Rh * ((1 - w) * p0.com + w * p1.com);
-  const Eigen::Vector3d com_vel_ref = Rh * (p1.com - p0.com) * o.reference_fps;
-  const double height_ref = (1 - w) * p0.pelvis.z() + w * p1.pelvis.z();
-  const double height_vel_ref = (p1.pelvis.z() - p0.pelvis.z()) * o.reference_fps;
-  const Eigen::Matrix3d R_ref = Rh * p0.pelvis_rot;
-  const Eigen::Vector3d omega_ref =
-      Rh * motion::matrix_to_axis_angle(p1.pelvis_rot * p0.pelvis_rot.transpose()) * o.reference_fps;
-
-  // The support polygon in the feet's heading frame (box around the planted feet's contact points).
-  Eigen::Vector2d lo, hi;
-  I.support_box(Rh, &lo, &hi);
-  Eigen::Vector3d com_target = Rh.transpose() * com_ref;  // heading frame
-  const Eigen::Vector2d inner_lo = lo.array() + o.support_margin, inner_hi = hi.array() - o.support_margin;
-  for (int k = 0; k < 2; ++k) com_target[k] = std::clamp(com_target[k], inner_lo[k], std::max(inner_lo[k], inner_hi[k]));
-  diag_.com_clamp_m = (com_target - Rh.transpose() * com_ref).head<2>().norm();
-  com_target = Rh * com_target;
-
-  // Current task quantities.
-  const Eigen::Vector3d com = Eigen::Map<const Eigen::Vector3d>(I.d->subtree_com + 3 * I.pelvis);
-  const Eigen::Vector3d com_vel = I.Jcom * I.qvel;
-  const Eigen::Vector3d pel_vel = I.Jpel.topRows(3) * I.qvel;
-  const Eigen::Vector3d omega = I.Jpel.bottomRows(3) * I.qvel;
-  const double height = I.qpos[2];
-  const Eigen::Matrix3d R = I.body_rot(I.pelvis);
-  diag_.com = com;
-  diag_.com_target = com_target;
-  diag_.com_reference = com_ref;
-
-  // Objective 1/2 x'Hx + g'x from weighted rows  w (A x - b).
   QpProblem qp;
   qp.H = Eigen::MatrixXd::Zero(nx, nx);
   qp.g = Eigen::VectorXd::Zero(nx);
-  auto add_rows = [&](const Eigen::MatrixXd& A, const Eigen::VectorXd& b, double weight) {
-    const double w2 = weight * weight;
-    qp.H.topLeftCorner(nv, nv).noalias() += w2 * A.transpose() * A;
-    qp.g.head(nv).noalias() -= w2 * A.transpose() * b;
-  };
-  // Balance on the divergent component of motion xi = c + c'/w (capture point): the centre of
-  // pressure that brings xi back to its target, clamped into the feet, and the CoM acceleration
-  // the linear inverted pendulum gets from it, so the CoM task never asks for more than the
-  // feet can push.
-  const double omega0 = std::sqrt(kGravity / std::max(0.3, com.z()));
-  const Eigen::Vector2d xi = com.head<2>() + com_vel.head<2>() / omega0;
-  const bool clamped = diag_.com_clamp_m > 1e-9;
-  Eigen::Vector2d xi_ref = com_target.head<2>();
-  if (!clamped) xi_ref += com_vel_ref.head<2>() / omega0;
-  if (I.step.active) xi_ref = 0.5 * I.step.to.head<2>();  // towards the middle of the coming support
-  Eigen::Vector2d cop = Rh.topLeftCorner<2, 2>().transpose() * (xi + (o.dcm_gain / omega0) * (xi - xi_ref));
-  // Past the feet the pendulum alone cannot stop the CoM: the part of the request beyond the
-  // support (up to cop_reach) is left to angular momentum (the hip strategy: the QP turns the
-  // torso and arms, at the cost of their tasks).
-  for (int k = 0; k < 2; ++k) cop[k] = std::clamp(cop[k], lo[k] + o.cop_margin - o.cop_reach, hi[k] - o.cop_margin + o.cop_reach);
-  cop = Rh.topLeftCorner<2, 2>() * cop;
-  diag_.cop = cop;
-  const Eigen::Vector2d com_acc = omega0 * omega0 * (com.head<2>() - cop);
-  add_rows(I.Jcom.topRows(2), com_acc - I.dJv_com.head<2>(), o.com_weight);
-  const double z_acc = o.height_kp * (height_ref - height) + o.height_kd * (height_vel_ref - pel_vel.z());
-  add_rows(I.Jpel.row(2), Eigen::VectorXd::Constant(1, z_acc - I.dJv_pel[2]), o.height_weight);
-  Eigen::Vector3d rot_err = motion::matrix_to_axis_angle(R_ref * R.transpose());
-  if (rot_err.norm() > o.max_posture_error) rot_err *= o.max_posture_error / rot_err.norm();
-  const Eigen::Vector3d ang_acc = o.orientation_kp * rot_err + o.orientation_kd * (omega_ref - omega);
-  add_rows(I.Jpel.bottomRows(3), ang_acc - I.dJv_pel.tail<3>(), o.orientation_weight);
-  if (I.step.active) {  // the swing foot along a minimum-jerk path with a lift
-    const int sw = I.step.swing;
-    const double T = I.step.duration, x = std::clamp(I.step.t / T, 0.0, 1.0);
-    const double b = x * x * x * (10 - 15 * x + 6 * x * x), db = 30 * x * x * (1 - x) * (1 - x) / T,
-                 ddb = 60 * x * (1 - 3 * x + 2 * x * x) / (T * T);
-    const Eigen::Vector3d span = I.step.to - I.step.from;
-    const double hgt = o.step_height_m;
-    Eigen::Vector3d p_des = I.step.from + span * b, v_des = span * db, a_des = span * ddb;
-    p_des.z() += 16 * hgt * x * x * (1 - x) * (1 - x);
-    v_des.z() += 32 * hgt * x * (1 - x) * (1 - 2 * x) / T;
-    a_des.z() += 32 * hgt * (1 - 6 * x + 6 * x * x) / (T * T);
-    const Eigen::Vector3d p = I.point(I.foot[sw], kSole);
-    const Eigen::VectorXd v6 = I.Jfoot.middleRows(6 * sw, 6) * I.qvel;
-    Eigen::VectorXd acc6(6);
-    acc6.head<3>() = a_des + o.swing_kp * (p_des - p) + o.swing_kd * (v_des - v6.head<3>());
-    acc6.tail<3>() = o.swing_kp * motion::matrix_to_axis_angle(I.step.rot * I.body_rot(I.foot[sw]).transpose()) -
-                     o.swing_kd * v6.tail<3>();
-    add_rows(I.Jfoot.middleRows(6 * sw, 6), acc6 - I.dJv_foot.segment(6 * sw, 6), o.swing_weight);
-  }
-  for (int j = 0; j < n; ++j) {
-    const double q_ref = (1 - w) * r0.q[j] + w * r1.q[j];
-    const double dq_ref = (1 - w) * r0.dq[j] + w * r1.dq[j];
-    const double ddq_ref = (r1.dq[j] - r0.dq[j]) * o.reference_fps;
-    // The error saturates: a reference the feet cannot follow asks for a bounded acceleration.
-    const double e = std::clamp(q_ref - s.q[j], -o.max_posture_error, o.max_posture_error);
-    const double acc = ddq_ref + o.posture_kp * e + o.posture_kd * (dq_ref - s.dq[j]);
-    const JointGroup g = gains.group[j];
-    double wj = g == JointGroup::kLegs ? o.leg_weight : g == JointGroup::kWaist ? o.waist_weight : o.arm_weight;
-    if (I.step.active && I.leg_side[j] == I.step.swing) wj = o.swing_leg_weight;
-    qp.H(I.dof[j], I.dof[j]) += wj * wj;
-    qp.g[I.dof[j]] -= wj * wj * acc;
-  }
-  const double total_mass = mj_getTotalmass(I.m);
-  const double wf2 = o.force_weight * o.force_weight, wa2 = o.acceleration_weight * o.acceleration_weight;
-  for (int k = 0; k < kPoints; ++k) {
-    for (int c = 0; c < 3; ++c) qp.H(nv + 3 * k + c, nv + 3 * k + c) += wf2;
-    qp.g[nv + 3 * k + 2] -= wf2 * total_mass * kGravity / (I.step.active ? kPointsPerFoot : kPoints);
-  }
-  qp.H.topLeftCorner(nv, nv).diagonal().array() += wa2;
-
-  // Equalities: the floating base's dynamics; both feet at rest.
-  // A swing foot has no contact forces instead.
-  const int ne = I.step.active ? 6 + 6 + 3 * kPointsPerFoot : 18;
-  qp.A = Eigen::MatrixXd::Zero(ne, nx);
-  qp.b = Eigen::VectorXd::Zero(ne);
-  qp.A.topLeftCorner(6, nv) = I.M.topRows(6);
-  qp.A.topRightCorner(6, 3 * kPoints) = -I.Jc.leftCols(6).transpose();
-  qp.b.head(6) = -I.h.head(6);
-  int row = 6;
-  for (int i = 0; i < 2; ++i) {
-    if (I.stance(i)) {
-      qp.A.block(row, 0, 6, nv) = I.Jfoot.middleRows(6 * i, 6);
-      qp.b.segment(row, 6) = -I.dJv_foot.segment(6 * i, 6) - o.foot_damping * (I.Jfoot.middleRows(6 * i, 6) * I.qvel);
-      row += 6;
-    } else {
-      for (int c = 0; c < 3 * kPointsPerFoot; ++c) qp.A(row++, nv + 3 * kPointsPerFoot * i + c) = 1;
-    }
-  }
-
-  // Inequalities: friction pyramids with a minimum normal force; torque limits.
+  I.objective(I.targets(refs, o, &diag_), s, gains, o, &diag_, &qp);
+  I.constraints(s, o, &qp);
   const int nf = 5 * kPoints;
-  qp.C = Eigen::MatrixXd::Zero(nf + 4 * n, nx);
-  qp.d = Eigen::VectorXd::Zero(nf + 4 * n);
-  for (int k = 0; k < kPoints; ++k) {
-    const int c = nv + 3 * k, r = 5 * k;
-    if (!I.stance(k / kPointsPerFoot)) {  // its forces are zero: rows that always hold
-      qp.d.segment(r, 5).setConstant(-1);
-      continue;
-    }
-    qp.C(r, c + 2) = 1;
-    qp.d[r] = o.min_normal_force;
-    for (int a = 0; a < 2; ++a)
-      for (int sgn : {-1, 1}) {
-        const int row = r + 1 + 2 * a + (sgn > 0);
-        qp.C(row, c + 2) = o.friction;
-        qp.C(row, c + a) = sgn;
-      }
-  }
-  for (int j = 0; j < n; ++j) {
-    const int dj = I.dof[j];
-    const double lim = std::isfinite(I.effort[j]) ? o.torque_margin * I.effort[j] : 1e6;
-    // tau_j = M_j qdd + h_j - Jc_j' f
-    Eigen::RowVectorXd row(nx);
-    row.head(nv) = I.M.row(dj);
-    row.tail(3 * kPoints) = -I.Jc.col(dj).transpose();
-    qp.C.row(nf + 2 * j) = -row;  // tau_j <= lim
-    qp.d[nf + 2 * j] = I.h[dj] - lim;
-    qp.C.row(nf + 2 * j + 1) = row;  // tau_j >= -lim
-    qp.d[nf + 2 * j + 1] = -lim - I.h[dj];
-  }
-
-  // Joint limits: the position a control period ahead stays in range (mink's configuration
-  // limit, in acceleration form); a joint already past its limit may at most stop.
-  const double hl = 1.0 / o.reference_fps, h2 = 0.5 * hl * hl;
-  for (int j = 0; j < n; ++j) {
-    const robot::Joint& jt = I.model.joints[j];
-    if (!jt.limited()) continue;
-    const int dj = I.dof[j], r = nf + 2 * n + 2 * j;
-    const double drift = s.q[j] + s.dq[j] * hl;
-    qp.C(r, dj) = h2;  // q + dq h + h2 qdd >= lower
-    qp.d[r] = std::min(jt.lower - drift, -s.dq[j] * hl * (s.dq[j] < 0 ? 1.0 : 0.0));
-    qp.C(r + 1, dj) = -h2;  // ... <= upper
-    qp.d[r + 1] = std::min(drift - jt.upper, s.dq[j] * hl * (s.dq[j] > 0 ? 1.0 : 0.0));
-  }
-
   const auto t0 = std::chrono::steady_clock::now();
   QpResult res = solve_qp(qp);
   if (res.status != QpStatus::kSolved) {  // without the torque and joint limits (the clamps below hold)
@@ -523,6 +559,7 @@ robot::MotorCommand TsidController::command(const robot::LowState& s, const Queu
     return action_to_command(gains, Eigen::VectorXd::Zero(n));  // the default pose
   }
 
+  // The torques as feed-forward; the PD set to where the solution is half a control period on.
   const Eigen::VectorXd qdd = res.x.head(nv), f = res.x.tail(3 * kPoints);
   robot::MotorCommand cmd = robot::MotorCommand::zero(n);
   const double th = o.plan_ahead_s;
