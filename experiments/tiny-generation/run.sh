@@ -31,17 +31,7 @@ fi
 
 # id,type lines of the split; the emotion and speaker come from the BEAT2 name (S_name_0_a_a).
 mapfile -t ids < <(awk -F, -v s="$split" '$2 == s { print $1 }' "$work/corpus/train_test_split.csv")
-emotion_of() {  # BEAT2 sentence id -> emotion name
-  local n="$1"
-  if   ((n <= 64));  then echo neutral
-  elif ((n <= 72));  then echo happiness
-  elif ((n <= 80));  then echo anger
-  elif ((n <= 86));  then echo sadness
-  elif ((n <= 94));  then echo contempt
-  elif ((n <= 102)); then echo surprise
-  elif ((n <= 110)); then echo fear
-  else echo disgust; fi
-}
+source "$root/experiments/common.sh"  # emotion_of
 generate_all() {  # folder name, emotion ("own" = each clip's own)
   local dir="$work/pred/$1" want="$2"
   mkdir -p "$dir"

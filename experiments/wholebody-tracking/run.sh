@@ -18,17 +18,7 @@ mkdir -p "$work"
 
 [ -f "$work/corpus/synthetic.json" ] || "$bin" data synth --out "$work/corpus" --profile tiny --seed 1
 mapfile -t ids < <(awk -F, '$2 == "test" { print $1 }' "$work/corpus/train_test_split.csv")
-emotion_of() {  # BEAT2 sentence id -> emotion name
-  local n="$1"
-  if   ((n <= 64));  then echo neutral
-  elif ((n <= 72));  then echo happiness
-  elif ((n <= 80));  then echo anger
-  elif ((n <= 86));  then echo sadness
-  elif ((n <= 94));  then echo contempt
-  elif ((n <= 102)); then echo surprise
-  elif ((n <= 110)); then echo fear
-  else echo disgust; fi
-}
+source "$root/experiments/common.sh"  # emotion_of
 mkdir -p "$work/generated"
 for id in "${ids[@]}"; do
   [ -f "$work/generated/$id.npz" ] && continue

@@ -6,15 +6,10 @@
 #include <algorithm>
 #include <cstdio>
 
-#include "sh/body/model.h"
 #include "sh/control/g1_gains.h"
 #include "sh/control/loop.h"
 #include "sh/control/tsid.h"
 #include "sh/control/wbc.h"
-#include "sh/datasets/beat2.h"
-#include "sh/retarget/config.h"
-#include "sh/retarget/output.h"
-#include "sh/retarget/retargeter.h"
 #include "sh/robot/g1.h"
 #include "sh/sim/simulator.h"
 #include "sh/testing/testing.h"
@@ -78,16 +73,8 @@ TEST(ClosedLoop, WithoutBalanceTheSamePdStackFalls) {
 
 TEST(ClosedLoop, RetargetedBeat2ClipRunsWithoutAFall) {
   SH_REQUIRE_SHARED(clip_path, "beat2-sample/2_scott_0_1_1.npz");
-  const robot::RobotModel& model = robot::g1_model();
-  const motion::Clip clip = datasets::read_beat2_npz(clip_path);
-  const body::BodyModel body = body::load_body("");
-  const retarget::RetargetConfig config = retarget::load_config();
-  const retarget::ClipResult res =
-      retarget::retarget_clip(model, body, clip.betas, clip.poses, clip.trans, clip.fps, config, 128);
-  const auto dir = sh::testing::temp_dir("control_beat2");
-  retarget::write_motion_npz(dir / "clip.npz", res.motion, model);  // through the file, as the tool reads it
   Rig rig;
-  const ReferenceMotion refs = read_reference_npz(dir / "clip.npz", rig.sim.robot());
+  const ReferenceMotion refs = testing::retargeted_beat2(clip_path, sh::testing::temp_dir("control_beat2"));
   ASSERT_GT(refs.frames(), 3000);  // 63 s at 50 Hz
   const RunResult r = run_closed_loop(rig.sim, rig.wbc, rig.gains, refs, RunOptions{});
   print("BEAT2 2_scott_0_1_1", r);

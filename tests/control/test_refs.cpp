@@ -2,7 +2,13 @@
 
 #include <cmath>
 
+#include "sh/body/model.h"
+#include "sh/datasets/beat2.h"
 #include "sh/io/npy.h"
+#include "sh/retarget/config.h"
+#include "sh/retarget/output.h"
+#include "sh/retarget/retargeter.h"
+#include "sh/robot/g1.h"
 
 namespace sh::control::testing {
 
@@ -68,6 +74,17 @@ void write_reference(const std::filesystem::path& path, const ReferenceMotion& m
     for (std::size_t k = 0; k < names[c].size(); ++k) arr.data[c * arr.item_size + 4 * k] = static_cast<uint8_t>(names[c][k]);
   z["joint_names"] = arr;
   io::write_npz(path, z);
+}
+
+ReferenceMotion retargeted_beat2(const std::filesystem::path& clip_path, const std::filesystem::path& dir) {
+  const robot::RobotModel& model = robot::g1_model();
+  const motion::Clip clip = datasets::read_beat2_npz(clip_path);
+  const body::BodyModel body = body::load_body("");
+  const retarget::RetargetConfig config = retarget::load_config();
+  const retarget::ClipResult res =
+      retarget::retarget_clip(model, body, clip.betas, clip.poses, clip.trans, clip.fps, config, 128);
+  retarget::write_motion_npz(dir / "clip.npz", res.motion, model);
+  return read_reference_npz(dir / "clip.npz", model);
 }
 
 }  // namespace sh::control::testing

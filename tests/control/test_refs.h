@@ -19,4 +19,8 @@ ReferenceMotion arm_motion(const JointGains& gains, double seconds, double amp =
 void write_reference(const std::filesystem::path& path, const ReferenceMotion& m, const robot::RobotModel& model,
                      const std::vector<int>& column_to_joint = {});
 
+// The real BEAT2 clip at `clip` retargeted to the built-in G1 (as `socialhumanoid retarget`
+// does) and read back through its npz in `dir`, as the sim tool reads it.
+ReferenceMotion retargeted_beat2(const std::filesystem::path& clip, const std::filesystem::path& dir);
+
 }  // namespace sh::control::testing

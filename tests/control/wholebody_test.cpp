@@ -6,14 +6,9 @@
 #include <cmath>
 #include <cstdio>
 
-#include "sh/body/model.h"
 #include "sh/control/g1_gains.h"
 #include "sh/control/loop.h"
 #include "sh/control/tsid.h"
-#include "sh/datasets/beat2.h"
-#include "sh/retarget/config.h"
-#include "sh/retarget/output.h"
-#include "sh/retarget/retargeter.h"
 #include "sh/robot/g1.h"
 #include "sh/robot/kinematics.h"
 #include "sh/sim/simulator.h"
@@ -54,15 +49,7 @@ ReferenceMotion with_root(ReferenceMotion m) {
 
 TEST(WholeBody, TracksTheRetargetedBeat2ClipOnTheRealisticSimulator) {
   SH_REQUIRE_SHARED(clip_path, "beat2-sample/2_scott_0_1_1.npz");
-  const robot::RobotModel& model = robot::g1_model();
-  const motion::Clip clip = datasets::read_beat2_npz(clip_path);
-  const body::BodyModel body = body::load_body("");
-  const retarget::RetargetConfig config = retarget::load_config();
-  const retarget::ClipResult res =
-      retarget::retarget_clip(model, body, clip.betas, clip.poses, clip.trans, clip.fps, config, 128);
-  const auto dir = sh::testing::temp_dir("wholebody_beat2");
-  retarget::write_motion_npz(dir / "clip.npz", res.motion, model);
-  const ReferenceMotion refs = read_reference_npz(dir / "clip.npz", model);
+  const ReferenceMotion refs = testing::retargeted_beat2(clip_path, sh::testing::temp_dir("wholebody_beat2"));
   const RunResult r = run_realistic(refs, sim::SimOptions::realistic());
   print("BEAT2 2_scott_0_1_1, realistic", r);
   EXPECT_FALSE(r.fell);
