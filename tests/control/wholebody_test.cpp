@@ -56,9 +56,16 @@ TEST(WholeBody, TracksTheRetargetedBeat2ClipOnTheRealisticSimulator) {
   EXPECT_EQ(r.fault, Fault::kNone) << r.fault_detail;
   EXPECT_LT(r.tracking.at("waist").rms, 0.06);
   EXPECT_LT(r.tracking.at("arms").rms, 0.05);
-  // The speaker walks about (the reference's feet move up to 0.6 m and stand 0.40-0.76 m apart,
-  // against the G1's 0.24 m): from planted feet the leg angles and the pelvis height cannot be
-  // followed. Measured 0.24 rad and 2.6 cm; these bounds catch a regression.
+  // The speaker walks about, and the reference stands on tilted feet far apart (measured: soles
+  // 0.24 rad RMS from flat, 0.23-0.83 m apart): from flat, planted feet its leg angles and the
+  // pelvis height cannot be followed. Measured legs 0.24 rad and 2.6 cm; these bounds catch a
+  // regression.
+  const ReferenceStance stance = reference_stance(refs, robot::g1_model());
+  std::printf("reference stance: feet tilted %.3f rad RMS (max %.3f), %.2f-%.2f m apart, travel %.2f m\n",
+              stance.foot_tilt_rms_rad, stance.foot_tilt_max_rad, stance.stance_width_min_m, stance.stance_width_max_m,
+              stance.foot_travel_max_m);
+  EXPECT_GT(stance.foot_tilt_rms_rad, 0.15);
+  EXPECT_GT(stance.stance_width_max_m, 0.6);
   EXPECT_LT(r.tracking.at("legs").rms, 0.30);
   EXPECT_LT(r.pelvis_height_rms_m, 0.035);
   EXPECT_EQ(r.commands_outside_limits, 0);
@@ -152,6 +159,16 @@ ReferenceMotion squat(double seconds, double depth, double pitch, double waist_p
     m.root_rot.row(t) << std::cos(a / 2), 0, std::sin(a / 2), 0;
   }
   return with_root(m);
+}
+
+TEST(ReferenceStance, TheStandingPoseIsFlatFootedAndStill) {
+  const JointGains gains = g1_gains(robot::g1_model());
+  const ReferenceStance st = reference_stance(with_root(testing::arm_motion(gains, 2.0)), robot::g1_model());
+  EXPECT_LT(st.foot_tilt_max_rad, 0.01);
+  EXPECT_NEAR(st.stance_width_min_m, 0.237, 0.005);
+  EXPECT_NEAR(st.stance_width_max_m, st.stance_width_min_m, 1e-9);
+  EXPECT_LT(st.foot_travel_max_m, 1e-9);
+  EXPECT_EQ(st.foot_moving_share, 0.0);
 }
 
 TEST(WholeBody, ExecutesAKneeBendThatKeepsTheComOverTheFeet) {

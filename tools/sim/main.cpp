@@ -111,6 +111,7 @@ int run(const Options& o) {
   const sh::control::RunResult r = sh::control::run_closed_loop(sim, *controller, gains, refs, run_options);
   if (video) video->finish();
 
+  const sh::control::ReferenceStance stance = sh::control::reference_stance(refs, sim.robot());
   const auto& tr = r.tracking;
   std::printf("%s: %d frames at 50 Hz (%.1f s) x %d, controller %s, model %s\n", o.refs.c_str(), refs.frames(),
               refs.frames() / 50.0, o.repeat, controller->name().c_str(), sim.robot().source.c_str());
@@ -118,6 +119,9 @@ int run(const Options& o) {
               "pelvis height %.4f m (max %.3f)\n",
               tr.at("arms").rms, tr.at("arms").max, tr.at("waist").rms, tr.at("waist").max, tr.at("legs").rms,
               tr.at("legs").max, r.pelvis_height_rms_m, r.pelvis_height_max_m);
+  std::printf("reference stance: feet tilted %.3f rad RMS (max %.3f), %.2f-%.2f m apart, travel up to %.2f m, "
+              "moving %.0f %% of the time\n", stance.foot_tilt_rms_rad, stance.foot_tilt_max_rad, stance.stance_width_min_m,
+              stance.stance_width_max_m, stance.foot_travel_max_m, 100 * stance.foot_moving_share);
   std::printf("root drift %.3f m (max %.3f), lowest pelvis %.3f m, max tilt %.3f rad, falls %d%s\n", r.root_drift_m,
               r.root_drift_max_m, r.min_base_height_m, r.max_tilt_rad, r.fell ? 1 : 0,
               r.fell ? (" (at " + std::to_string(r.fall_time_s) + " s)").c_str() : "");
@@ -157,6 +161,12 @@ int run(const Options& o) {
     nlohmann::json joints = nlohmann::json::object();
     for (int j = 0; j < sim.robot().nq(); ++j) joints[sim.robot().joints[j].name] = r.joint_rms[j];
     report.metrics()["joint_rms_rad"] = joints;
+    report.metrics()["reference_stance"] = {{"foot_tilt_rms_rad", stance.foot_tilt_rms_rad},
+                                           {"foot_tilt_max_rad", stance.foot_tilt_max_rad},
+                                           {"stance_width_min_m", stance.stance_width_min_m},
+                                           {"stance_width_max_m", stance.stance_width_max_m},
+                                           {"foot_travel_max_m", stance.foot_travel_max_m},
+                                           {"foot_moving_share", stance.foot_moving_share}};
     report.add_timing("total", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     report.add_timing("simulation", r.wall_time_s);
     report.doc()["machine"] = sh::machine_summary();

@@ -3,11 +3,13 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "sh/core/error.h"
 #include "sh/io/npy.h"
 #include "sh/motion/rotation.h"
+#include "sh/robot/kinematics.h"
 
 namespace sh::control {
 namespace {
@@ -35,6 +37,43 @@ double smooth_rate(double x) {  // d smooth / dx
 }
 
 }  // namespace
+
+ReferenceStance reference_stance(const ReferenceMotion& m, const robot::RobotModel& model) {
+  const int foot[2] = {model.body_index("left_ankle_roll_link"), model.body_index("right_ankle_roll_link")};
+  if (foot[0] < 0 || foot[1] < 0) throw std::invalid_argument("reference_stance: the model has no G1 ankle-roll links");
+  const Eigen::Vector3d sole_offset(0.035, 0.0, -0.035);  // between the official contact spheres
+  robot::RobotData data = robot::make_data(model);
+  ReferenceStance st;
+  st.stance_width_min_m = std::numeric_limits<double>::infinity();
+  Eigen::Vector3d first[2], prev[2];
+  double tilt_sq = 0;
+  long moving = 0;
+  for (int t = 0; t < m.frames(); ++t) {
+    robot::forward_kinematics(model, m.root_pos.row(t).transpose(), m.root_rot.row(t).transpose(),
+                              m.dof_pos.row(t).transpose(), &data);
+    Eigen::Vector3d sole[2];
+    for (int i = 0; i < 2; ++i) {
+      const double tilt = std::acos(std::clamp(data.xmat[foot[i]](2, 2), -1.0, 1.0));
+      tilt_sq += tilt * tilt;
+      st.foot_tilt_max_rad = std::max(st.foot_tilt_max_rad, tilt);
+      sole[i] = data.xpos[foot[i]] + data.xmat[foot[i]] * sole_offset;
+      if (t == 0) first[i] = sole[i];
+      st.foot_travel_max_m = std::max(st.foot_travel_max_m, (sole[i] - first[i]).head<2>().norm());
+      if (t > 0 && (sole[i] - prev[i]).head<2>().norm() * m.fps > 0.15) ++moving;
+      prev[i] = sole[i];
+    }
+    const double width = (sole[0] - sole[1]).head<2>().norm();
+    st.stance_width_min_m = std::min(st.stance_width_min_m, width);
+    st.stance_width_max_m = std::max(st.stance_width_max_m, width);
+  }
+  if (m.frames() > 0) {
+    st.foot_tilt_rms_rad = std::sqrt(tilt_sq / (2.0 * m.frames()));
+    st.foot_moving_share = moving / (2.0 * m.frames());
+  } else {
+    st.stance_width_min_m = 0;
+  }
+  return st;
+}
 
 ReferenceMotion resample_reference(const ReferenceMotion& in, double fps) {
   if (!(fps > 0)) throw std::invalid_argument("fps must be > 0");

@@ -40,6 +40,16 @@ ReferenceMotion read_reference_npz(const std::filesystem::path& path, const robo
                                    double fps = 50.0);
 ReferenceMotion resample_reference(const ReferenceMotion& motion, double fps);
 
+// How the reference stands, from FK of every frame (for a model with the G1's ankle-roll links):
+// what a controller whose feet stay flat on the floor can and cannot follow.
+struct ReferenceStance {
+  double foot_tilt_rms_rad = 0, foot_tilt_max_rad = 0;  // each sole's normal against vertical
+  double stance_width_min_m = 0, stance_width_max_m = 0;  // horizontal distance of the soles
+  double foot_travel_max_m = 0;   // furthest a sole gets from where it was at the first frame
+  double foot_moving_share = 0;   // share of frames x feet with a sole faster than 0.15 m/s
+};
+ReferenceStance reference_stance(const ReferenceMotion& motion, const robot::RobotModel& model);
+
 // One reference sample.
 struct RefFrame {
   Eigen::VectorXd q, dq;  // hardware order
