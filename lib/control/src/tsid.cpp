@@ -1,8 +1,6 @@
 // The whole-body tracker (tsid.h explains the problem it solves each tick).
 #include "sh/control/tsid.h"
 
-#include <mujoco/mujoco.h>
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -12,22 +10,13 @@
 #include "sh/control/qp.h"
 #include "sh/motion/rotation.h"
 #include "sh/robot/kinematics.h"
-#include "sh/sim/mjcf.h"
+#include "tsid_dynamics.h"
 
 namespace sh::control {
 namespace {
 
-constexpr int kPointsPerFoot = 4;
-constexpr int kPoints = 2 * kPointsPerFoot;
+constexpr int kPoints = kFootPoints;
 constexpr double kGravity = 9.81;
-const char* const kFootBody[2] = {"left_ankle_roll_link", "right_ankle_roll_link"};
-// The lowest points of the official 5 mm contact spheres, and the sole centre between them, in
-// the ankle-roll frame (robot-side.md 2.1).
-const Eigen::Vector3d kContact[kPointsPerFoot] = {
-    {-0.05, 0.025, -0.035}, {-0.05, -0.025, -0.035}, {0.12, 0.03, -0.035}, {0.12, -0.03, -0.035}};
-const Eigen::Vector3d kSole(0.035, 0.0, -0.035);
-
-using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 Eigen::Matrix3d rot_z(double a) {
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
@@ -55,20 +44,11 @@ struct RelativePose {
 struct TsidController::Impl {
   const robot::RobotModel& model;
   JointGains gains;
-  mjModel* m = nullptr;
-  mjData* d = nullptr;
+  TsidDynamics dyn;
   int n = 0, nv = 0, nx = 0;
-  std::vector<int> dof, qadr;  // per hardware joint: MuJoCo dof and qpos address
-  int foot[2] = {-1, -1}, pelvis = -1;
-  Eigen::VectorXd effort;
   // Reference FK (lib/robot).
   robot::RobotData ref_data;
   int ref_foot[2] = {-1, -1};
-  // Per tick.
-  Eigen::VectorXd qpos, qvel, h;
-  Eigen::MatrixXd M, Jc, Jfoot, Jcom, Jpel;
-  Eigen::VectorXd dJv_foot, dJv_com, dJv_pel;
-  RowMatrix jp, jr;
   robot::MotorCommand last;
   bool have_last = false;
   std::vector<int> leg_side;  // per joint: 0 left leg, 1 right leg, -1 neither
@@ -84,124 +64,24 @@ struct TsidController::Impl {
   double clock = 0;  // control ticks / fps since reset
   bool stance(int i) const { return !step.active || step.swing != i; }
 
-  Impl(const robot::RobotModel& robot_model, const JointGains& g) : model(robot_model), gains(g) {
-    sim::MjcfOptions o;
-    o.floor = false;
-    m = sim::load_mjcf_text(sim::mjcf_from_model(model, o), model.name + " (whole-body tracker's model)");
-    d = mj_makeData(m);
-    n = model.nq();
-    nv = m->nv;
+  Impl(const robot::RobotModel& robot_model, const JointGains& g) : model(robot_model), gains(g), dyn(robot_model) {
+    n = dyn.n;
+    nv = dyn.nv;
     nx = nv + 3 * kPoints;
-    if (m->nq != 7 + n || nv != 6 + n) throw std::invalid_argument("whole-body tracker: expected a floating base");
-    for (int j = 0; j < n; ++j) {
-      const int id = mj_name2id(m, mjOBJ_JOINT, model.joints[j].name.c_str());
-      dof.push_back(m->jnt_dofadr[id]);
-      qadr.push_back(m->jnt_qposadr[id]);
-    }
     for (int i = 0; i < 2; ++i) {
-      foot[i] = mj_name2id(m, mjOBJ_BODY, kFootBody[i]);
       ref_foot[i] = model.body_index(kFootBody[i]);
-      if (foot[i] < 0 || ref_foot[i] < 0)
+      if (ref_foot[i] < 0)
         throw std::invalid_argument(std::string("whole-body tracker: the model has no body '") + kFootBody[i] + "'");
     }
-    pelvis = 1;  // the root body (MuJoCo body 0 is the world)
-    effort.resize(n);
-    for (int j = 0; j < n; ++j) effort[j] = model.joints[j].effort_limit;
     ref_data = robot::make_data(model);
     for (int j = 0; j < n; ++j) {
       const std::string& name = model.joints[j].name;
       leg_side.push_back(g.group[j] != JointGroup::kLegs ? -1 : name.rfind("left_", 0) == 0 ? 0 : 1);
     }
-    qpos.resize(m->nq);
-    qvel.resize(nv);
-    h.resize(nv);
-    M.resize(nv, nv);
-    Jc.resize(3 * kPoints, nv);
-    Jfoot.resize(12, nv);
-    Jcom.resize(3, nv);
-    Jpel.resize(6, nv);
-    jp.resize(3, nv);
-    jr.resize(3, nv);
   }
-  ~Impl() {
-    if (d) mj_deleteData(d);
-    if (m) mj_deleteModel(m);
-  }
-
-  void set_state(const Eigen::VectorXd& pos) {
-    std::copy(pos.data(), pos.data() + m->nq, d->qpos);
-    std::copy(qvel.data(), qvel.data() + nv, d->qvel);
-    mj_kinematics(m, d);
-    mj_comPos(m, d);
-  }
-  Eigen::Matrix3d body_rot(int b) const { return Eigen::Map<const RowMatrix>(d->xmat + 9 * b, 3, 3); }
-  Eigen::Vector3d point(int b, const Eigen::Vector3d& local) const {
-    return Eigen::Map<const Eigen::Vector3d>(d->xpos + 3 * b) + body_rot(b) * local;
-  }
-  // Position (and rotation) Jacobian rows of a point on body b into J starting at row r.
-  void point_jacobian(int b, const Eigen::Vector3d& local, Eigen::MatrixXd& J, int r, bool rotation) {
-    const Eigen::Vector3d p = point(b, local);
-    mj_jac(m, d, jp.data(), jr.data(), p.data(), b);
-    J.middleRows(r, 3) = jp;
-    if (rotation) J.middleRows(r + 3, 3) = jr;
-  }
-  // The task Jacobians at the current mjData state: feet (6 rows each), CoM, pelvis (6).
-  void task_jacobians() {
-    for (int i = 0; i < 2; ++i) point_jacobian(foot[i], kSole, Jfoot, 6 * i, true);
-    mj_jacSubtreeCom(m, d, jp.data(), pelvis);
-    Jcom = jp;
-    point_jacobian(pelvis, Eigen::Vector3d::Zero(), Jpel, 0, true);
-  }
-
-  // Base position and velocity from the planted feet: soles at the floor, their midpoint at the
-  // origin, their mean velocity zero. Then the dynamics and every Jacobian at that state.
   void estimate_and_evaluate(const robot::LowState& s) {
-    qpos.setZero();
-    qpos.segment<4>(3) = s.imu_quat.normalized();
-    qvel.setZero();
-    qvel.segment<3>(3) = s.imu_gyro;
-    for (int j = 0; j < n; ++j) {
-      qpos[qadr[j]] = s.q[j];
-      qvel[dof[j]] = s.dq[j];
-    }
-    set_state(qpos);
-    task_jacobians();
-    // The base's linear-velocity columns of a point Jacobian are the identity (world frame).
-    Eigen::Vector3d mid = Eigen::Vector3d::Zero(), vmid = Eigen::Vector3d::Zero();
-    int planted = 0;
-    for (int i = 0; i < 2; ++i) {
-      if (!stance(i)) continue;
-      mid += point(foot[i], kSole);
-      vmid += Jfoot.middleRows(6 * i, 3) * qvel;
-      ++planted;
-    }
-    mid /= planted;
-    vmid /= planted;
-    qpos.head<3>() = -mid;
-    qvel.head<3>() = -vmid;
-    // J-dot times v by a forward difference along the motion.
-    constexpr double kStep = 1e-4;
-    Eigen::VectorXd ahead = qpos;
-    mj_integratePos(m, ahead.data(), qvel.data(), kStep);
-    set_state(ahead);
-    task_jacobians();
-    dJv_foot = Jfoot * qvel;
-    dJv_com = Jcom * qvel;
-    dJv_pel = Jpel * qvel;
-    set_state(qpos);
-    task_jacobians();
-    dJv_foot = (dJv_foot - Jfoot * qvel) / kStep;
-    dJv_com = (dJv_com - Jcom * qvel) / kStep;
-    dJv_pel = (dJv_pel - Jpel * qvel) / kStep;
-    for (int i = 0; i < 2; ++i)
-      for (int k = 0; k < kPointsPerFoot; ++k) point_jacobian(foot[i], kContact[k], Jc, 3 * (kPointsPerFoot * i + k), false);
-    mj_crb(m, d);
-    std::vector<double> dense(nv * nv);
-    mj_fullM(m, dense.data(), d->qM);
-    M = Eigen::Map<RowMatrix>(dense.data(), nv, nv);
-    mj_comVel(m, d);
-    mj_rne(m, d, 0, h.data());
-    for (int k = 0; k < nv; ++k) h[k] += m->dof_damping[k] * qvel[k];  // passive damping
+    const bool planted[2] = {stance(0), stance(1)};
+    dyn.evaluate(s, planted);
   }
 
   // The box around the planted feet's contact points, in the heading frame Rh.
@@ -211,22 +91,22 @@ struct TsidController::Impl {
     for (int i = 0; i < 2; ++i) {
       if (!stance(i)) continue;
       for (int k = 0; k < kPointsPerFoot; ++k) {
-        const Eigen::Vector2d c = (Rh.transpose() * point(foot[i], kContact[k])).head<2>();
+        const Eigen::Vector2d c = (Rh.transpose() * dyn.point(dyn.foot[i], kContactPoint[k])).head<2>();
         *lo = lo->cwiseMin(c);
         *hi = hi->cwiseMax(c);
       }
     }
   }
 
-  // A recovery step when the capture point has left the feet: the foot on the side it left by
-  // (or the less loaded one for a push straight ahead or back) goes to where the capture point
+  // A recovery step when the capture dyn.point has left the feet: the dyn.foot on the side it left by
+  // (or the less loaded one for a push straight ahead or back) goes to where the capture dyn.point
   // will be at touchdown, plus an overshoot, within the leg's reach.
   bool maybe_start_step(const TsidOptions& o, const Eigen::VectorXd& forces) {
-    const Eigen::Matrix3d Rh = rot_z(feet_heading(body_rot(foot[0]), body_rot(foot[1])));
+    const Eigen::Matrix3d Rh = rot_z(feet_heading(dyn.body_rot(dyn.foot[0]), dyn.body_rot(dyn.foot[1])));
     Eigen::Vector2d lo, hi;
     support_box(Rh, &lo, &hi);
-    const Eigen::Vector3d com = Eigen::Map<const Eigen::Vector3d>(d->subtree_com + 3 * pelvis);
-    const Eigen::Vector3d com_vel = Jcom * qvel;
+    const Eigen::Vector3d com = dyn.com();
+    const Eigen::Vector3d com_vel = dyn.Jcom * dyn.qvel;
     const double w0 = std::sqrt(kGravity / std::max(0.3, com.z()));
     Eigen::Vector3d xi = com + com_vel / w0;
     xi.z() = 0;
@@ -238,7 +118,7 @@ struct TsidController::Impl {
       for (int k = 0; k < kPointsPerFoot; ++k) load[i] += forces[3 * (kPointsPerFoot * i + k) + 2];
     const int swing = xh.y() > hi.y() ? 0 : xh.y() < lo.y() ? 1 : load[0] <= load[1] ? 0 : 1;
     const int st = 1 - swing;
-    const Eigen::Vector3d p_st = point(foot[st], kSole), p_sw = point(foot[swing], kSole);
+    const Eigen::Vector3d p_st = dyn.point(dyn.foot[st], kSoleCentre), p_sw = dyn.point(dyn.foot[swing], kSoleCentre);
     Eigen::Vector3d at_touchdown = p_st + (xi - p_st) * std::exp(w0 * o.step_duration_s);
     at_touchdown.z() = p_st.z();
     const Eigen::Vector3d rel = Rh.transpose() * (at_touchdown - p_st), now = Rh.transpose() * (p_sw - p_st);
@@ -253,14 +133,14 @@ struct TsidController::Impl {
     step.from = p_sw - p_st;
     step.to = Rh * Eigen::Vector3d(dx, dy, 0.0);
     step.to.z() = -o.touchdown_depth_m;
-    step.rot = body_rot(foot[swing]);
+    step.rot = dyn.body_rot(dyn.foot[swing]);
     ++steps;
     return true;
   }
   long steps = 0;
 
   // The reference's feet, filtered: the frame the reference is carried from onto the robot's
-  // feet. A reference step moves it over anchor_tau_s instead of at once, so the pelvis and CoM
+  // feet. A reference step moves it over anchor_tau_s instead of at once, so the dyn.pelvis and CoM
   // targets follow weight shifts but not the feet the robot cannot move.
   bool anchored = false;
   Eigen::Vector3d anchor_mid = Eigen::Vector3d::Zero();
@@ -271,8 +151,8 @@ struct TsidController::Impl {
   }
   void update_anchor(const RefFrame& f, double alpha) {
     reference_fk(f);
-    const Eigen::Vector3d mid = 0.5 * (ref_data.xpos[ref_foot[0]] + ref_data.xmat[ref_foot[0]] * kSole +
-                                       ref_data.xpos[ref_foot[1]] + ref_data.xmat[ref_foot[1]] * kSole);
+    const Eigen::Vector3d mid = 0.5 * (ref_data.xpos[ref_foot[0]] + ref_data.xmat[ref_foot[0]] * kSoleCentre +
+                                       ref_data.xpos[ref_foot[1]] + ref_data.xmat[ref_foot[1]] * kSoleCentre);
     const double heading = feet_heading(ref_data.xmat[ref_foot[0]], ref_data.xmat[ref_foot[1]]);
     if (!anchored) {
       anchor_mid = mid;
@@ -281,7 +161,7 @@ struct TsidController::Impl {
       return;
     }
     // Only the horizontal position and the heading are filtered: the feet's height below the
-    // pelvis is the reference's pelvis height.
+    // dyn.pelvis is the reference's dyn.pelvis height.
     anchor_mid.head<2>() += alpha * (mid - anchor_mid).head<2>();
     anchor_mid.z() = mid.z();
     anchor_heading += alpha * std::remainder(heading - anchor_heading, 2 * M_PI);
@@ -310,14 +190,14 @@ struct TsidController::Impl {
 
   Targets targets(const QueueOutput& refs, const TsidOptions& o, TsidDiagnostics* diag) {
     Targets t;
-    // The reference a little ahead, its pelvis and CoM carried from its feet onto ours.
+    // The reference a little ahead, its dyn.pelvis and CoM carried from its feet onto ours.
     t.r0 = refs.window[0];
     t.r1 = refs.window[std::min<std::size_t>(1, refs.window.size() - 1)];
     t.w = std::clamp(o.lead_s * o.reference_fps, 0.0, 1.0);
     const double w = t.w;
     update_anchor(t.r0, std::clamp(1.0 / (o.anchor_tau_s * o.reference_fps), 0.0, 1.0));
     const RelativePose p0 = reference_pose(t.r0), p1 = reference_pose(t.r1);
-    t.Rh = rot_z(feet_heading(body_rot(foot[0]), body_rot(foot[1])));
+    t.Rh = rot_z(feet_heading(dyn.body_rot(dyn.foot[0]), dyn.body_rot(dyn.foot[1])));
     const Eigen::Matrix3d& Rh = t.Rh;
     const Eigen::Vector3d com_ref = Rh * ((1 - w) * p0.com + w * p1.com);
     t.com_vel_ref = Rh * (p1.com - p0.com) * o.reference_fps;
@@ -337,7 +217,7 @@ struct TsidController::Impl {
     return t;
   }
 
-  // Objective 1/2 x'Hx + g'x from weighted rows  w (A x - b): balance, pelvis, swing foot,
+  // Objective 1/2 x'Hx + g'x from weighted rows  w (A x - b): balance, dyn.pelvis, swing dyn.foot,
   // joints, regularisers.
   void objective(const Targets& t, const robot::LowState& s, const JointGains& gains, const TsidOptions& o,
                  TsidDiagnostics* diag, QpProblem* qp_out) {
@@ -353,19 +233,19 @@ struct TsidController::Impl {
     const Eigen::Matrix3d& R_ref = t.R_ref;
     const Eigen::Vector3d& omega_ref = t.omega_ref;
     const double height_ref = t.height_ref, height_vel_ref = t.height_vel_ref;
-    const Eigen::Vector3d com = Eigen::Map<const Eigen::Vector3d>(d->subtree_com + 3 * pelvis);
-    const Eigen::Vector3d com_vel = Jcom * qvel;
-    const Eigen::Vector3d pel_vel = Jpel.topRows(3) * qvel;
-    const Eigen::Vector3d omega = Jpel.bottomRows(3) * qvel;
-    const double height = qpos[2];
-    const Eigen::Matrix3d R = body_rot(pelvis);
+    const Eigen::Vector3d com = dyn.com();
+    const Eigen::Vector3d com_vel = dyn.Jcom * dyn.qvel;
+    const Eigen::Vector3d pel_vel = dyn.Jpel.topRows(3) * dyn.qvel;
+    const Eigen::Vector3d omega = dyn.Jpel.bottomRows(3) * dyn.qvel;
+    const double height = dyn.qpos[2];
+    const Eigen::Matrix3d R = dyn.body_rot(dyn.pelvis);
     diag->com = com;
     auto add_rows = [&](const Eigen::MatrixXd& A, const Eigen::VectorXd& b, double weight) {
       const double w2 = weight * weight;
       qp.H.topLeftCorner(nv, nv).noalias() += w2 * A.transpose() * A;
       qp.g.head(nv).noalias() -= w2 * A.transpose() * b;
     };
-    // Balance on the divergent component of motion xi = c + c'/w (capture point): the centre of
+    // Balance on the divergent component of motion xi = c + c'/w (capture dyn.point): the centre of
     // pressure that brings xi back to its target, clamped into the feet, and the CoM acceleration
     // the linear inverted pendulum gets from it, so the CoM task never asks for more than the
     // feet can push.
@@ -383,14 +263,14 @@ struct TsidController::Impl {
     cop = Rh.topLeftCorner<2, 2>() * cop;
     diag->cop = cop;
     const Eigen::Vector2d com_acc = omega0 * omega0 * (com.head<2>() - cop);
-    add_rows(Jcom.topRows(2), com_acc - dJv_com.head<2>(), o.com_weight);
+    add_rows(dyn.Jcom.topRows(2), com_acc - dyn.dJv_com.head<2>(), o.com_weight);
     const double z_acc = o.height_kp * (height_ref - height) + o.height_kd * (height_vel_ref - pel_vel.z());
-    add_rows(Jpel.row(2), Eigen::VectorXd::Constant(1, z_acc - dJv_pel[2]), o.height_weight);
+    add_rows(dyn.Jpel.row(2), Eigen::VectorXd::Constant(1, z_acc - dyn.dJv_pel[2]), o.height_weight);
     Eigen::Vector3d rot_err = motion::matrix_to_axis_angle(R_ref * R.transpose());
     if (rot_err.norm() > o.max_posture_error) rot_err *= o.max_posture_error / rot_err.norm();
     const Eigen::Vector3d ang_acc = o.orientation_kp * rot_err + o.orientation_kd * (omega_ref - omega);
-    add_rows(Jpel.bottomRows(3), ang_acc - dJv_pel.tail<3>(), o.orientation_weight);
-    if (step.active) {  // the swing foot along a minimum-jerk path with a lift
+    add_rows(dyn.Jpel.bottomRows(3), ang_acc - dyn.dJv_pel.tail<3>(), o.orientation_weight);
+    if (step.active) {  // the swing dyn.foot along a minimum-jerk path with a lift
       const int sw = step.swing;
       const double T = step.duration, x = std::clamp(step.t / T, 0.0, 1.0);
       const double b = x * x * x * (10 - 15 * x + 6 * x * x), db = 30 * x * x * (1 - x) * (1 - x) / T,
@@ -401,13 +281,13 @@ struct TsidController::Impl {
       p_des.z() += 16 * hgt * x * x * (1 - x) * (1 - x);
       v_des.z() += 32 * hgt * x * (1 - x) * (1 - 2 * x) / T;
       a_des.z() += 32 * hgt * (1 - 6 * x + 6 * x * x) / (T * T);
-      const Eigen::Vector3d p = point(foot[sw], kSole);
-      const Eigen::VectorXd v6 = Jfoot.middleRows(6 * sw, 6) * qvel;
+      const Eigen::Vector3d p = dyn.point(dyn.foot[sw], kSoleCentre);
+      const Eigen::VectorXd v6 = dyn.Jfoot.middleRows(6 * sw, 6) * dyn.qvel;
       Eigen::VectorXd acc6(6);
       acc6.head<3>() = a_des + o.swing_kp * (p_des - p) + o.swing_kd * (v_des - v6.head<3>());
-      acc6.tail<3>() = o.swing_kp * motion::matrix_to_axis_angle(step.rot * body_rot(foot[sw]).transpose()) -
+      acc6.tail<3>() = o.swing_kp * motion::matrix_to_axis_angle(step.rot * dyn.body_rot(dyn.foot[sw]).transpose()) -
                        o.swing_kd * v6.tail<3>();
-      add_rows(Jfoot.middleRows(6 * sw, 6), acc6 - dJv_foot.segment(6 * sw, 6), o.swing_weight);
+      add_rows(dyn.Jfoot.middleRows(6 * sw, 6), acc6 - dyn.dJv_foot.segment(6 * sw, 6), o.swing_weight);
     }
     for (int j = 0; j < n; ++j) {
       const double q_ref = (1 - w) * r0.q[j] + w * r1.q[j];
@@ -419,10 +299,10 @@ struct TsidController::Impl {
       const JointGroup g = gains.group[j];
       double wj = g == JointGroup::kLegs ? o.leg_weight : g == JointGroup::kWaist ? o.waist_weight : o.arm_weight;
       if (step.active && leg_side[j] == step.swing) wj = o.swing_leg_weight;
-      qp.H(dof[j], dof[j]) += wj * wj;
-      qp.g[dof[j]] -= wj * wj * acc;
+      qp.H(dyn.dof[j], dyn.dof[j]) += wj * wj;
+      qp.g[dyn.dof[j]] -= wj * wj * acc;
     }
-    const double total_mass = mj_getTotalmass(m);
+    const double total_mass = dyn.total_mass;
     const double wf2 = o.force_weight * o.force_weight, wa2 = o.acceleration_weight * o.acceleration_weight;
     for (int k = 0; k < kPoints; ++k) {
       for (int c = 0; c < 3; ++c) qp.H(nv + 3 * k + c, nv + 3 * k + c) += wf2;
@@ -432,21 +312,21 @@ struct TsidController::Impl {
 
   }
 
-  // Equalities: the floating base's dynamics, planted feet at rest, a swing foot without forces.
+  // Equalities: the floating base's dynamics, planted feet at rest, a swing dyn.foot without forces.
   // Inequalities: friction pyramids with a minimum normal force, torque and joint limits.
   void constraints(const robot::LowState& s, const TsidOptions& o, QpProblem* qp_out) {
     QpProblem& qp = *qp_out;
     const int ne = step.active ? 6 + 6 + 3 * kPointsPerFoot : 18;
     qp.A = Eigen::MatrixXd::Zero(ne, nx);
     qp.b = Eigen::VectorXd::Zero(ne);
-    qp.A.topLeftCorner(6, nv) = M.topRows(6);
-    qp.A.topRightCorner(6, 3 * kPoints) = -Jc.leftCols(6).transpose();
-    qp.b.head(6) = -h.head(6);
+    qp.A.topLeftCorner(6, nv) = dyn.M.topRows(6);
+    qp.A.topRightCorner(6, 3 * kPoints) = -dyn.Jc.leftCols(6).transpose();
+    qp.b.head(6) = -dyn.h.head(6);
     int row = 6;
     for (int i = 0; i < 2; ++i) {
       if (stance(i)) {
-        qp.A.block(row, 0, 6, nv) = Jfoot.middleRows(6 * i, 6);
-        qp.b.segment(row, 6) = -dJv_foot.segment(6 * i, 6) - o.foot_damping * (Jfoot.middleRows(6 * i, 6) * qvel);
+        qp.A.block(row, 0, 6, nv) = dyn.Jfoot.middleRows(6 * i, 6);
+        qp.b.segment(row, 6) = -dyn.dJv_foot.segment(6 * i, 6) - o.foot_damping * (dyn.Jfoot.middleRows(6 * i, 6) * dyn.qvel);
         row += 6;
       } else {
         for (int c = 0; c < 3 * kPointsPerFoot; ++c) qp.A(row++, nv + 3 * kPointsPerFoot * i + c) = 1;
@@ -473,16 +353,16 @@ struct TsidController::Impl {
         }
     }
     for (int j = 0; j < n; ++j) {
-      const int dj = dof[j];
-      const double lim = std::isfinite(effort[j]) ? o.torque_margin * effort[j] : 1e6;
+      const int dj = dyn.dof[j];
+      const double lim = std::isfinite(dyn.effort[j]) ? o.torque_margin * dyn.effort[j] : 1e6;
       // tau_j = M_j qdd + h_j - Jc_j' f
       Eigen::RowVectorXd row(nx);
-      row.head(nv) = M.row(dj);
-      row.tail(3 * kPoints) = -Jc.col(dj).transpose();
+      row.head(nv) = dyn.M.row(dj);
+      row.tail(3 * kPoints) = -dyn.Jc.col(dj).transpose();
       qp.C.row(nf + 2 * j) = -row;  // tau_j <= lim
-      qp.d[nf + 2 * j] = h[dj] - lim;
+      qp.d[nf + 2 * j] = dyn.h[dj] - lim;
       qp.C.row(nf + 2 * j + 1) = row;  // tau_j >= -lim
-      qp.d[nf + 2 * j + 1] = -lim - h[dj];
+      qp.d[nf + 2 * j + 1] = -lim - dyn.h[dj];
     }
 
     // Joint limits: the position a control period ahead stays in range (mink's configuration
@@ -491,9 +371,9 @@ struct TsidController::Impl {
     for (int j = 0; j < n; ++j) {
       const robot::Joint& jt = model.joints[j];
       if (!jt.limited()) continue;
-      const int dj = dof[j], r = nf + 2 * n + 2 * j;
+      const int dj = dyn.dof[j], r = nf + 2 * n + 2 * j;
       const double drift = s.q[j] + s.dq[j] * hl;
-      qp.C(r, dj) = h2;  // q + dq h + h2 qdd >= lower
+      qp.C(r, dj) = h2;  // q + dq dyn.h + h2 qdd >= lower
       qp.d[r] = std::min(jt.lower - drift, -s.dq[j] * hl * (s.dq[j] < 0 ? 1.0 : 0.0));
       qp.C(r + 1, dj) = -h2;  // ... <= upper
       qp.d[r + 1] = std::min(drift - jt.upper, s.dq[j] * hl * (s.dq[j] > 0 ? 1.0 : 0.0));
@@ -564,9 +444,9 @@ robot::MotorCommand TsidController::command(const robot::LowState& s, const Queu
   robot::MotorCommand cmd = robot::MotorCommand::zero(n);
   const double th = o.plan_ahead_s;
   for (int j = 0; j < n; ++j) {
-    const int dj = I.dof[j];
-    double tau = I.M.row(dj).dot(qdd) + I.h[dj] - I.Jc.col(dj).dot(f);
-    if (std::isfinite(I.effort[j])) tau = std::clamp(tau, -I.effort[j], I.effort[j]);
+    const int dj = I.dyn.dof[j];
+    double tau = I.dyn.M.row(dj).dot(qdd) + I.dyn.h[dj] - I.dyn.Jc.col(dj).dot(f);
+    if (std::isfinite(I.dyn.effort[j])) tau = std::clamp(tau, -I.dyn.effort[j], I.dyn.effort[j]);
     diag_.tau[j] = tau;
     cmd.tau[j] = tau;
     const robot::Joint& jt = I.model.joints[j];
