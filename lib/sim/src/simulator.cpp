@@ -62,16 +62,6 @@ double lowest_point(const mjModel* m, const mjData* d) {
   return low;
 }
 
-// A small rotation (axis-angle, each component ~ N(0, sigma)) as a w x y z quaternion.
-Eigen::Vector4d small_rotation(std::mt19937& rng, double sigma) {
-  std::normal_distribution<double> n(0.0, sigma);
-  const Eigen::Vector3d v(n(rng), n(rng), n(rng));
-  const double a = v.norm();
-  if (a < 1e-12) return Eigen::Vector4d(1, 0, 0, 0);
-  const Eigen::Vector3d u = v / a * std::sin(a / 2);
-  return Eigen::Vector4d(std::cos(a / 2), u.x(), u.y(), u.z());
-}
-
 bool is_wrist(const std::string& joint) { return joint.find("wrist") != std::string::npos; }
 
 }  // namespace
@@ -270,7 +260,9 @@ LowState Simulator::state() {
     for (int k = 0; k < 3; ++k) s.imu_acc[k] += n(rng_);
   }
   if (r.orientation_noise > 0) {
-    const Eigen::Vector4d e = small_rotation(rng_, r.orientation_noise);
+    // A small rotation: axis-angle components ~ N(0, sigma).
+    std::normal_distribution<double> n(0.0, r.orientation_noise);
+    const motion::Quat e = motion::axis_angle_to_quat(Eigen::Vector3d(n(rng_), n(rng_), n(rng_)));
     double out[4];
     mju_mulQuat(out, s.imu_quat.data(), e.data());
     s.imu_quat = Eigen::Vector4d(out[0], out[1], out[2], out[3]).normalized();
