@@ -37,11 +37,11 @@ RunResult run_realistic(const ReferenceMotion& refs, const sim::SimOptions& so, 
 ReferenceMotion with_root(ReferenceMotion m) {
   const robot::RobotModel& model = robot::g1_model();
   robot::RobotData data = robot::make_data(model);
-  const int foot = model.body_index("left_ankle_roll_link");
+  const int foot = model.body_index(robot::kG1FootBodies[0]);
   for (int t = 0; t < m.frames(); ++t) {
     const motion::Quat q = m.root_rot.row(t).transpose();
     robot::forward_kinematics(model, Eigen::Vector3d::Zero(), q, m.dof_pos.row(t).transpose(), &data);
-    const double sole = (data.xpos[foot] + data.xmat[foot] * Eigen::Vector3d(0.035, 0, -0.035)).z();
+    const double sole = (data.xpos[foot] + data.xmat[foot] * robot::kG1SoleCentre).z();
     m.root_pos(t, 2) = -sole;
   }
   return m;

@@ -9,6 +9,7 @@
 #include "sh/core/error.h"
 #include "sh/io/npy.h"
 #include "sh/motion/rotation.h"
+#include "sh/robot/g1.h"
 #include "sh/robot/kinematics.h"
 
 namespace sh::control {
@@ -39,9 +40,8 @@ double smooth_rate(double x) {  // d smooth / dx
 }  // namespace
 
 ReferenceStance reference_stance(const ReferenceMotion& m, const robot::RobotModel& model) {
-  const int foot[2] = {model.body_index("left_ankle_roll_link"), model.body_index("right_ankle_roll_link")};
+  const int foot[2] = {model.body_index(robot::kG1FootBodies[0]), model.body_index(robot::kG1FootBodies[1])};
   if (foot[0] < 0 || foot[1] < 0) throw std::invalid_argument("reference_stance: the model has no G1 ankle-roll links");
-  const Eigen::Vector3d sole_offset(0.035, 0.0, -0.035);  // between the official contact spheres
   robot::RobotData data = robot::make_data(model);
   ReferenceStance st;
   st.stance_width_min_m = std::numeric_limits<double>::infinity();
@@ -56,7 +56,7 @@ ReferenceStance reference_stance(const ReferenceMotion& m, const robot::RobotMod
       const double tilt = std::acos(std::clamp(data.xmat[foot[i]](2, 2), -1.0, 1.0));
       tilt_sq += tilt * tilt;
       st.foot_tilt_max_rad = std::max(st.foot_tilt_max_rad, tilt);
-      sole[i] = data.xpos[foot[i]] + data.xmat[foot[i]] * sole_offset;
+      sole[i] = data.xpos[foot[i]] + data.xmat[foot[i]] * robot::kG1SoleCentre;
       if (t == 0) first[i] = sole[i];
       st.foot_travel_max_m = std::max(st.foot_travel_max_m, (sole[i] - first[i]).head<2>().norm());
       if (t > 0 && (sole[i] - prev[i]).head<2>().norm() * m.fps > 0.15) ++moving;

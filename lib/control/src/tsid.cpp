@@ -43,7 +43,6 @@ struct RelativePose {
 
 struct TsidController::Impl {
   const robot::RobotModel& model;
-  JointGains gains;
   TsidDynamics dyn;
   int n = 0, nv = 0, nx = 0;
   // Reference FK (lib/robot).
@@ -59,19 +58,19 @@ struct TsidController::Impl {
     double t = 0, duration = 0;
     Eigen::Vector3d from = Eigen::Vector3d::Zero(), to = Eigen::Vector3d::Zero();
     Eigen::Matrix3d rot = Eigen::Matrix3d::Identity();
-    double rest_until = -1;  // no new step before this step count's clock
+    double rest_until = -1;  // no new step before this time on `clock`
   } step;
   double clock = 0;  // control ticks / fps since reset
   bool stance(int i) const { return !step.active || step.swing != i; }
 
-  Impl(const robot::RobotModel& robot_model, const JointGains& g) : model(robot_model), gains(g), dyn(robot_model) {
+  Impl(const robot::RobotModel& robot_model, const JointGains& g) : model(robot_model), dyn(robot_model) {
     n = dyn.n;
     nv = dyn.nv;
     nx = nv + 3 * kPoints;
     for (int i = 0; i < 2; ++i) {
-      ref_foot[i] = model.body_index(kFootBody[i]);
+      ref_foot[i] = model.body_index(robot::kG1FootBodies[i]);
       if (ref_foot[i] < 0)
-        throw std::invalid_argument(std::string("whole-body tracker: the model has no body '") + kFootBody[i] + "'");
+        throw std::invalid_argument(std::string("whole-body tracker: the model has no body '") + robot::kG1FootBodies[i] + "'");
     }
     ref_data = robot::make_data(model);
     for (int j = 0; j < n; ++j) {
@@ -91,25 +90,32 @@ struct TsidController::Impl {
     for (int i = 0; i < 2; ++i) {
       if (!stance(i)) continue;
       for (int k = 0; k < kPointsPerFoot; ++k) {
-        const Eigen::Vector2d c = (Rh.transpose() * dyn.point(dyn.foot[i], kContactPoint[k])).head<2>();
+        const Eigen::Vector2d c = (Rh.transpose() * dyn.point(dyn.foot[i], robot::kG1FootContacts[k])).head<2>();
         *lo = lo->cwiseMin(c);
         *hi = hi->cwiseMax(c);
       }
     }
   }
 
-  // A recovery step when the capture dyn.point has left the feet: the dyn.foot on the side it left by
-  // (or the less loaded one for a push straight ahead or back) goes to where the capture dyn.point
+  // The capture point xi = c + c'/w (horizontal, the estimate's frame) and the linear inverted
+  // pendulum's natural frequency w = sqrt(g / c_z).
+  Eigen::Vector2d capture_point(double* omega0) const {
+    const Eigen::Vector3d com = dyn.com();
+    *omega0 = std::sqrt(kGravity / std::max(0.3, com.z()));
+    const Eigen::Vector3d com_vel = dyn.Jcom * dyn.qvel;
+    return com.head<2>() + com_vel.head<2>() / *omega0;
+  }
+
+  // A recovery step when the capture point has left the feet: the foot on the side it left by
+  // (or the less loaded one for a push straight ahead or back) goes to where the capture point
   // will be at touchdown, plus an overshoot, within the leg's reach.
   bool maybe_start_step(const TsidOptions& o, const Eigen::VectorXd& forces) {
     const Eigen::Matrix3d Rh = rot_z(feet_heading(dyn.body_rot(dyn.foot[0]), dyn.body_rot(dyn.foot[1])));
     Eigen::Vector2d lo, hi;
     support_box(Rh, &lo, &hi);
-    const Eigen::Vector3d com = dyn.com();
-    const Eigen::Vector3d com_vel = dyn.Jcom * dyn.qvel;
-    const double w0 = std::sqrt(kGravity / std::max(0.3, com.z()));
-    Eigen::Vector3d xi = com + com_vel / w0;
-    xi.z() = 0;
+    double w0 = 0;
+    Eigen::Vector3d xi = Eigen::Vector3d::Zero();
+    xi.head<2>() = capture_point(&w0);
     const Eigen::Vector2d xh = (Rh.transpose() * xi).head<2>();
     const Eigen::Vector2d outside = (xh - hi).cwiseMax(0.0) + (lo - xh).cwiseMax(0.0);
     if (outside.norm() < o.step_trigger_m) return false;
@@ -118,7 +124,7 @@ struct TsidController::Impl {
       for (int k = 0; k < kPointsPerFoot; ++k) load[i] += forces[3 * (kPointsPerFoot * i + k) + 2];
     const int swing = xh.y() > hi.y() ? 0 : xh.y() < lo.y() ? 1 : load[0] <= load[1] ? 0 : 1;
     const int st = 1 - swing;
-    const Eigen::Vector3d p_st = dyn.point(dyn.foot[st], kSoleCentre), p_sw = dyn.point(dyn.foot[swing], kSoleCentre);
+    const Eigen::Vector3d p_st = dyn.point(dyn.foot[st], robot::kG1SoleCentre), p_sw = dyn.point(dyn.foot[swing], robot::kG1SoleCentre);
     Eigen::Vector3d at_touchdown = p_st + (xi - p_st) * std::exp(w0 * o.step_duration_s);
     at_touchdown.z() = p_st.z();
     const Eigen::Vector3d rel = Rh.transpose() * (at_touchdown - p_st), now = Rh.transpose() * (p_sw - p_st);
@@ -140,7 +146,7 @@ struct TsidController::Impl {
   long steps = 0;
 
   // The reference's feet, filtered: the frame the reference is carried from onto the robot's
-  // feet. A reference step moves it over anchor_tau_s instead of at once, so the dyn.pelvis and CoM
+  // feet. A reference step moves it over anchor_tau_s instead of at once, so the pelvis and CoM
   // targets follow weight shifts but not the feet the robot cannot move.
   bool anchored = false;
   Eigen::Vector3d anchor_mid = Eigen::Vector3d::Zero();
@@ -149,10 +155,10 @@ struct TsidController::Impl {
   void reference_fk(const RefFrame& f) {
     robot::forward_kinematics(model, Eigen::Vector3d::Zero(), f.root_rot, f.q, &ref_data);
   }
-  void update_anchor(const RefFrame& f, double alpha) {
-    reference_fk(f);
-    const Eigen::Vector3d mid = 0.5 * (ref_data.xpos[ref_foot[0]] + ref_data.xmat[ref_foot[0]] * kSoleCentre +
-                                       ref_data.xpos[ref_foot[1]] + ref_data.xmat[ref_foot[1]] * kSoleCentre);
+  // From the frame whose FK is in ref_data.
+  void update_anchor(double alpha) {
+    const Eigen::Vector3d mid = 0.5 * (ref_data.xpos[ref_foot[0]] + ref_data.xmat[ref_foot[0]] * robot::kG1SoleCentre +
+                                       ref_data.xpos[ref_foot[1]] + ref_data.xmat[ref_foot[1]] * robot::kG1SoleCentre);
     const double heading = feet_heading(ref_data.xmat[ref_foot[0]], ref_data.xmat[ref_foot[1]]);
     if (!anchored) {
       anchor_mid = mid;
@@ -161,13 +167,13 @@ struct TsidController::Impl {
       return;
     }
     // Only the horizontal position and the heading are filtered: the feet's height below the
-    // dyn.pelvis is the reference's dyn.pelvis height.
+    // pelvis is the reference's pelvis height.
     anchor_mid.head<2>() += alpha * (mid - anchor_mid).head<2>();
     anchor_mid.z() = mid.z();
     anchor_heading += alpha * std::remainder(heading - anchor_heading, 2 * M_PI);
   }
-  RelativePose reference_pose(const RefFrame& f) {
-    reference_fk(f);
+  // The pose of the frame whose FK is in ref_data, relative to the anchor.
+  RelativePose relative_pose() const {
     const Eigen::Matrix3d Rt = rot_z(-anchor_heading);
     RelativePose p;
     p.pelvis = Rt * (ref_data.xpos[0] - anchor_mid);
@@ -190,13 +196,16 @@ struct TsidController::Impl {
 
   Targets targets(const QueueOutput& refs, const TsidOptions& o, TsidDiagnostics* diag) {
     Targets t;
-    // The reference a little ahead, its dyn.pelvis and CoM carried from its feet onto ours.
+    // The reference a little ahead, its pelvis and CoM carried from its feet onto ours.
     t.r0 = refs.window[0];
     t.r1 = refs.window[std::min<std::size_t>(1, refs.window.size() - 1)];
     t.w = std::clamp(o.lead_s * o.reference_fps, 0.0, 1.0);
     const double w = t.w;
-    update_anchor(t.r0, std::clamp(1.0 / (o.anchor_tau_s * o.reference_fps), 0.0, 1.0));
-    const RelativePose p0 = reference_pose(t.r0), p1 = reference_pose(t.r1);
+    reference_fk(t.r0);
+    update_anchor(std::clamp(1.0 / (o.anchor_tau_s * o.reference_fps), 0.0, 1.0));
+    const RelativePose p0 = relative_pose();
+    reference_fk(t.r1);
+    const RelativePose p1 = relative_pose();
     t.Rh = rot_z(feet_heading(dyn.body_rot(dyn.foot[0]), dyn.body_rot(dyn.foot[1])));
     const Eigen::Matrix3d& Rh = t.Rh;
     const Eigen::Vector3d com_ref = Rh * ((1 - w) * p0.com + w * p1.com);
@@ -217,7 +226,7 @@ struct TsidController::Impl {
     return t;
   }
 
-  // Objective 1/2 x'Hx + g'x from weighted rows  w (A x - b): balance, dyn.pelvis, swing dyn.foot,
+  // Objective 1/2 x'Hx + g'x from weighted rows  w (A x - b): balance, pelvis, swing foot,
   // joints, regularisers.
   void objective(const Targets& t, const robot::LowState& s, const JointGains& gains, const TsidOptions& o,
                  TsidDiagnostics* diag, QpProblem* qp_out) {
@@ -234,7 +243,6 @@ struct TsidController::Impl {
     const Eigen::Vector3d& omega_ref = t.omega_ref;
     const double height_ref = t.height_ref, height_vel_ref = t.height_vel_ref;
     const Eigen::Vector3d com = dyn.com();
-    const Eigen::Vector3d com_vel = dyn.Jcom * dyn.qvel;
     const Eigen::Vector3d pel_vel = dyn.Jpel.topRows(3) * dyn.qvel;
     const Eigen::Vector3d omega = dyn.Jpel.bottomRows(3) * dyn.qvel;
     const double height = dyn.qpos[2];
@@ -245,12 +253,12 @@ struct TsidController::Impl {
       qp.H.topLeftCorner(nv, nv).noalias() += w2 * A.transpose() * A;
       qp.g.head(nv).noalias() -= w2 * A.transpose() * b;
     };
-    // Balance on the divergent component of motion xi = c + c'/w (capture dyn.point): the centre of
+    // Balance on the divergent component of motion xi = c + c'/w (capture point): the centre of
     // pressure that brings xi back to its target, clamped into the feet, and the CoM acceleration
     // the linear inverted pendulum gets from it, so the CoM task never asks for more than the
     // feet can push.
-    const double omega0 = std::sqrt(kGravity / std::max(0.3, com.z()));
-    const Eigen::Vector2d xi = com.head<2>() + com_vel.head<2>() / omega0;
+    double omega0 = 0;
+    const Eigen::Vector2d xi = capture_point(&omega0);
     const bool clamped = diag->com_clamp_m > 1e-9;
     Eigen::Vector2d xi_ref = com_target.head<2>();
     if (!clamped) xi_ref += com_vel_ref.head<2>() / omega0;
@@ -270,7 +278,7 @@ struct TsidController::Impl {
     if (rot_err.norm() > o.max_posture_error) rot_err *= o.max_posture_error / rot_err.norm();
     const Eigen::Vector3d ang_acc = o.orientation_kp * rot_err + o.orientation_kd * (omega_ref - omega);
     add_rows(dyn.Jpel.bottomRows(3), ang_acc - dyn.dJv_pel.tail<3>(), o.orientation_weight);
-    if (step.active) {  // the swing dyn.foot along a minimum-jerk path with a lift
+    if (step.active) {  // the swing foot along a minimum-jerk path with a lift
       const int sw = step.swing;
       const double T = step.duration, x = std::clamp(step.t / T, 0.0, 1.0);
       const double b = x * x * x * (10 - 15 * x + 6 * x * x), db = 30 * x * x * (1 - x) * (1 - x) / T,
@@ -281,7 +289,7 @@ struct TsidController::Impl {
       p_des.z() += 16 * hgt * x * x * (1 - x) * (1 - x);
       v_des.z() += 32 * hgt * x * (1 - x) * (1 - 2 * x) / T;
       a_des.z() += 32 * hgt * (1 - 6 * x + 6 * x * x) / (T * T);
-      const Eigen::Vector3d p = dyn.point(dyn.foot[sw], kSoleCentre);
+      const Eigen::Vector3d p = dyn.point(dyn.foot[sw], robot::kG1SoleCentre);
       const Eigen::VectorXd v6 = dyn.Jfoot.middleRows(6 * sw, 6) * dyn.qvel;
       Eigen::VectorXd acc6(6);
       acc6.head<3>() = a_des + o.swing_kp * (p_des - p) + o.swing_kd * (v_des - v6.head<3>());
@@ -312,7 +320,7 @@ struct TsidController::Impl {
 
   }
 
-  // Equalities: the floating base's dynamics, planted feet at rest, a swing dyn.foot without forces.
+  // Equalities: the floating base's dynamics, planted feet at rest, a swing foot without forces.
   // Inequalities: friction pyramids with a minimum normal force, torque and joint limits.
   void constraints(const robot::LowState& s, const TsidOptions& o, QpProblem* qp_out) {
     QpProblem& qp = *qp_out;
@@ -373,7 +381,7 @@ struct TsidController::Impl {
       if (!jt.limited()) continue;
       const int dj = dyn.dof[j], r = nf + 2 * n + 2 * j;
       const double drift = s.q[j] + s.dq[j] * hl;
-      qp.C(r, dj) = h2;  // q + dq dyn.h + h2 qdd >= lower
+      qp.C(r, dj) = h2;  // q + dq h + h2 qdd >= lower
       qp.d[r] = std::min(jt.lower - drift, -s.dq[j] * hl * (s.dq[j] < 0 ? 1.0 : 0.0));
       qp.C(r + 1, dj) = -h2;  // ... <= upper
       qp.d[r + 1] = std::min(drift - jt.upper, s.dq[j] * hl * (s.dq[j] > 0 ? 1.0 : 0.0));

@@ -12,12 +12,6 @@
 
 namespace sh::control {
 
-const Eigen::Vector3d kContactPoint[kPointsPerFoot] = {
-    {-0.05, 0.025, -0.035}, {-0.05, -0.025, -0.035}, {0.12, 0.03, -0.035}, {0.12, -0.03, -0.035}};
-const Eigen::Vector3d kSoleCentre(0.035, 0.0, -0.035);
-
-const char* const kFootBody[2] = {"left_ankle_roll_link", "right_ankle_roll_link"};
-
 TsidDynamics::TsidDynamics(const robot::RobotModel& model) {
   sim::MjcfOptions o;
   o.floor = false;
@@ -32,9 +26,9 @@ TsidDynamics::TsidDynamics(const robot::RobotModel& model) {
     qadr.push_back(m->jnt_qposadr[id]);
   }
   for (int i = 0; i < 2; ++i) {
-    foot[i] = mj_name2id(m, mjOBJ_BODY, kFootBody[i]);
+    foot[i] = mj_name2id(m, mjOBJ_BODY, robot::kG1FootBodies[i]);
     if (foot[i] < 0)
-      throw std::invalid_argument(std::string("whole-body tracker: the model has no body '") + kFootBody[i] + "'");
+      throw std::invalid_argument(std::string("whole-body tracker: the model has no body '") + robot::kG1FootBodies[i] + "'");
   }
   pelvis = 1;  // the root body (MuJoCo body 0 is the world)
   effort.resize(n);
@@ -81,7 +75,7 @@ void TsidDynamics::point_jacobian(int b, const Eigen::Vector3d& local, Eigen::Ma
 
 // The task Jacobians at the current mjData state: feet (6 rows each), CoM, pelvis (6).
 void TsidDynamics::task_jacobians() {
-  for (int i = 0; i < 2; ++i) point_jacobian(foot[i], kSoleCentre, Jfoot, 6 * i, true);
+  for (int i = 0; i < 2; ++i) point_jacobian(foot[i], robot::kG1SoleCentre, Jfoot, 6 * i, true);
   mj_jacSubtreeCom(m, d, jp.data(), pelvis);
   Jcom = jp;
   point_jacobian(pelvis, Eigen::Vector3d::Zero(), Jpel, 0, true);
@@ -106,7 +100,7 @@ void TsidDynamics::evaluate(const robot::LowState& s, const bool planted_feet[2]
   int planted = 0;
   for (int i = 0; i < 2; ++i) {
     if (!planted_feet[i]) continue;
-    mid += point(foot[i], kSoleCentre);
+    mid += point(foot[i], robot::kG1SoleCentre);
     vmid += Jfoot.middleRows(6 * i, 3) * qvel;
     ++planted;
   }
@@ -129,7 +123,7 @@ void TsidDynamics::evaluate(const robot::LowState& s, const bool planted_feet[2]
   dJv_com = (dJv_com - Jcom * qvel) / kStep;
   dJv_pel = (dJv_pel - Jpel * qvel) / kStep;
   for (int i = 0; i < 2; ++i)
-    for (int k = 0; k < kPointsPerFoot; ++k) point_jacobian(foot[i], kContactPoint[k], Jc, 3 * (kPointsPerFoot * i + k), false);
+    for (int k = 0; k < kPointsPerFoot; ++k) point_jacobian(foot[i], robot::kG1FootContacts[k], Jc, 3 * (kPointsPerFoot * i + k), false);
   mj_crb(m, d);
   std::vector<double> dense(nv * nv);
   mj_fullM(m, dense.data(), d->qM);

@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 
+#include "sh/robot/g1.h"
 #include "sh/robot/model.h"
 #include "sh/robot/robot_io.h"
 
@@ -15,13 +16,9 @@ struct mjData_;
 
 namespace sh::control {
 
-inline constexpr int kPointsPerFoot = 4;
+// The G1's contact points and sole centre (sh/robot/g1.h): four per foot, left foot first.
+inline constexpr int kPointsPerFoot = robot::kG1FootContactsPerFoot;
 inline constexpr int kFootPoints = 2 * kPointsPerFoot;
-// The lowest points of the official 5 mm contact spheres, and the sole centre between them, in
-// the ankle-roll frame (robot-side.md 2.1).
-extern const Eigen::Vector3d kContactPoint[kPointsPerFoot];
-extern const Eigen::Vector3d kSoleCentre;
-extern const char* const kFootBody[2];  // left, right
 
 struct TsidDynamics {
   using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;

@@ -7,6 +7,8 @@
 
 #include <Eigen/Geometry>
 
+#include "sh/robot/g1.h"
+
 namespace sh::control {
 namespace {
 const Eigen::Vector3d kGravity(0, 0, -9.81);
@@ -14,15 +16,14 @@ const Eigen::Vector3d kGravity(0, 0, -9.81);
 
 WholeBodyController::WholeBodyController(const robot::RobotModel& model, const JointGains& gains, WbcOptions options)
     : model_(model), gains_(gains), options_(options), data_(robot::make_data(model)) {
-  const char* feet[2] = {"left_ankle_roll_link", "right_ankle_roll_link"};
   for (int i = 0; i < 2; ++i) {
-    foot_[i] = model.body_index(feet[i]);
-    if (foot_[i] < 0) throw std::invalid_argument(std::string("model has no body '") + feet[i] + "'");
+    const char* name = robot::kG1FootBodies[i];
+    foot_[i] = model.body_index(name);
+    if (foot_[i] < 0) throw std::invalid_argument(std::string("model has no body '") + name + "'");
     for (int b = foot_[i]; b > 0; b = model.bodies[b].parent)
       if (model.bodies[b].joint >= 0) leg_joints_[i].push_back(model.bodies[b].joint);
   }
-  // Sole centre: between the heel and toe contact points of the G1 foot, at the sole.
-  sole_offset_ = Eigen::Vector3d(0.035, 0.0, -0.035);
+  sole_offset_ = robot::kG1SoleCentre;  // between the heel and toe contact points, at the sole
   sub_mass_.resize(model.nbody());
   sub_mom_.resize(model.nbody());
   jac_.resize(6, model.nv());

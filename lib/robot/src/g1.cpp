@@ -116,6 +116,12 @@ constexpr DefaultAngle kDefaultPose[kG1NumJoints] = {
 
 }  // namespace
 
+const std::array<const char*, 2> kG1FootBodies = {"left_ankle_roll_link", "right_ankle_roll_link"};
+const std::array<Eigen::Vector3d, kG1FootContactsPerFoot> kG1FootContacts = {
+    Eigen::Vector3d(-0.05, 0.025, -0.035), Eigen::Vector3d(-0.05, -0.025, -0.035),
+    Eigen::Vector3d(0.12, 0.03, -0.035), Eigen::Vector3d(0.12, -0.03, -0.035)};
+const Eigen::Vector3d kG1SoleCentre(0.035, 0.0, -0.035);
+
 Eigen::VectorXd g1_default_pose(const RobotModel& model) {
   Eigen::VectorXd q(model.nq());
   for (int j = 0; j < model.nq(); ++j) {

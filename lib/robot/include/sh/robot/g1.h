@@ -28,6 +28,14 @@ extern const std::array<const char*, kG1NumJoints> kG1JointNames;
 extern const std::array<int, kG1NumJoints> kG1HardwareToIsaacLab;
 extern const std::array<int, kG1NumJoints> kG1IsaacLabToHardware;
 
+// The feet: the ankle-roll links (left, right) each carry the official four 5 mm contact
+// spheres; kG1FootContacts are their lowest points and kG1SoleCentre the point between them at
+// the sole, in the ankle-roll frame (robot-side.md 2.1).
+inline constexpr int kG1FootContactsPerFoot = 4;
+extern const std::array<const char*, 2> kG1FootBodies;
+extern const std::array<Eigen::Vector3d, kG1FootContactsPerFoot> kG1FootContacts;
+extern const Eigen::Vector3d kG1SoleCentre;
+
 // The built-in model (built once, thread-safe).
 const RobotModel& g1_model();
 
