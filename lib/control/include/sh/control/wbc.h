@@ -53,7 +53,7 @@ class WholeBodyController : public Controller {
   WholeBodyController(const robot::RobotModel& model, const JointGains& gains, WbcOptions options = {});
 
   // Action (hardware order, a = (q_cmd - default) / scale) for this tick.
-  std::string name() const override { return "builtin"; }
+  std::string name() const override { return "baseline"; }
   Eigen::VectorXd act(const robot::LowState& state, const QueueOutput& refs) override;
   const WbcDiagnostics& diagnostics() const { return diag_; }
   const WbcOptions& options() const { return options_; }
