@@ -80,7 +80,7 @@ add_subdirectory(lib/io)
 add_subdirectory(lib/audio)
 add_subdirectory(lib/body)
 # Libraries still being written join the build when their folder has a CMakeLists.txt.
-foreach(_lib mocap speech robot retarget nn generate sim control render)
+foreach(_lib mocap speech robot retarget nn generate sim control deploy render live)
   if(EXISTS "${CMAKE_SOURCE_DIR}/lib/${_lib}/CMakeLists.txt")
     add_subdirectory(lib/${_lib})
   endif()

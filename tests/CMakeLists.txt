@@ -12,7 +12,7 @@ sh_test(NAME datasets DIR ${CMAKE_CURRENT_SOURCE_DIR}/datasets DEPS sh::datasets
 sh_test(NAME audio DIR ${CMAKE_CURRENT_SOURCE_DIR}/audio DEPS sh::audio sh::io)
 sh_test(NAME eval DIR ${CMAKE_CURRENT_SOURCE_DIR}/eval DEPS sh::eval sh::datasets sh::body sh::io)
 add_dependencies(test_eval socialhumanoid-eval socialhumanoid-train-fgd)
-foreach(_t mocap speech synthetic robot retarget nn generate clips sim control fgd render)
+foreach(_t mocap speech synthetic robot retarget nn generate clips sim control deploy fgd render)
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${_t}/CMakeLists.txt")
     add_subdirectory(${_t})
   endif()

@@ -18,7 +18,7 @@ if(TARGET sh_render AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/render/main.cpp")
   sh_tool(JOB render SOURCES render/main.cpp DEPS sh::render sh::datasets sh::robot sh::body sh::io sh::core CLI11::CLI11)
 endif()
 # Tools with their own CMakeLists.txt (those linking libtorch keep its flags to themselves).
-foreach(_job train-rvq rvq train-gen generate sim eval train-fgd)
+foreach(_job train-rvq rvq train-gen generate sim eval train-fgd deploy sim-bridge)
   if(EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/${_job}/CMakeLists.txt")
     add_subdirectory(${_job})
   endif()

@@ -419,12 +419,12 @@ TEST(Safety, TargetsFarOutOfRangeTripAndGuardClampsEverything) {
 
 TEST(Safety, EveryFaultHasItsOwnName) {
   std::set<std::string> names;
-  for (int f = static_cast<int>(Fault::kNone); f <= static_cast<int>(Fault::kSizeMismatch); ++f) {
+  for (int f = static_cast<int>(Fault::kNone); f <= static_cast<int>(Fault::kCorruptState); ++f) {
     const std::string name = fault_name(static_cast<Fault>(f));
     EXPECT_NE(name, "?") << f;
     EXPECT_TRUE(names.insert(name).second) << name;
   }
-  EXPECT_EQ(names.size(), 15u);
+  EXPECT_EQ(names.size(), 16u);
 }
 
 }  // namespace

@@ -19,10 +19,8 @@
 
 #include "sh/control/g1_gains.h"
 #include "sh/control/loop.h"
-#include "sh/control/policy.h"
+#include "sh/control/controller.h"
 #include "sh/control/reference.h"
-#include "sh/control/tsid.h"
-#include "sh/control/wbc.h"
 #include "sh/core/error.h"
 #include "sh/core/report.h"
 #include "sh/core/runtime.h"
@@ -69,15 +67,10 @@ int run(const Options& o) {
     const fs::path parent = fs::absolute(o.report).parent_path();
     if (!fs::is_directory(parent)) throw sh::Error(o.report, "the report's folder does not exist");
   }
-  std::string onnx;
-  if (o.controller.rfind("onnx:", 0) == 0) {
-    onnx = o.controller.substr(5);
-    if (onnx.empty())
-      throw sh::Error("--controller",
-                      "onnx: needs SONIC's policy folder (model_encoder.onnx, model_decoder.onnx), e.g. onnx:GEAR-SONIC");
-  } else if (o.controller != "tsid" && o.controller != "baseline") {
+  if (o.controller != "tsid" && o.controller != "baseline" && o.controller.rfind("onnx:", 0) != 0)
     throw sh::Error("--controller", "unknown controller '" + o.controller + "' (tsid, baseline or onnx:FOLDER)");
-  }
+  if (o.controller == "onnx:")
+    throw sh::Error("--controller", "onnx: needs SONIC's policy folder (model_encoder.onnx, model_decoder.onnx), e.g. onnx:GEAR-SONIC");
   if (o.model != "g1" && !fs::is_regular_file(o.model)) throw sh::Error(o.model, "no such MJCF file");
 
   sim_options.model = o.model;
@@ -92,15 +85,8 @@ int run(const Options& o) {
   run_options.gap_s = o.gap;
   run_options.settle_s = o.settle;
   run_options.tail_s = o.tail;
-  std::unique_ptr<sh::control::Controller> controller;
-  if (o.controller == "tsid") {
-    controller = std::make_unique<sh::control::TsidController>(sim.robot(), gains);
-  } else if (o.controller == "baseline") {
-    controller = std::make_unique<sh::control::WholeBodyController>(sim.robot(), gains);
-  } else {
-    controller = std::make_unique<sh::control::SonicPolicy>(onnx, sim.robot(), gains);
-    run_options.queue.window_step = sh::control::kPolicyWindowStep;
-  }
+  const std::unique_ptr<sh::control::Controller> controller =
+      sh::control::make_controller(o.controller, sim.robot(), gains, &run_options.queue.window_step);
 
   std::unique_ptr<sh::sim::VideoRecorder> video;
   if (!o.video.empty()) {

@@ -27,6 +27,8 @@ const std::map<std::string, std::string>& job_summaries() {
       {"retarget", "SMPL-X motion to Unitree G1 references (GMR-style IK, 50 Hz)"},
       {"render", "videos and frames of human and robot (OSMesa, H.264 + speech), BVH/GLB/CSV export, plots"},
       {"sim", "run G1 references in MuJoCo with the whole-body controller"},
+      {"deploy", "stream references or a live spoken response to the Unitree G1 over DDS (full or arm mode)"},
+      {"sim-bridge", "the G1 in MuJoCo on the robot's DDS topics, for deploy and unitree_sdk2 programs"},
       {"train-rvq", "train the part-wise RVQ-VAE motion tokenizer (libtorch, CPU)"},
       {"rvq", "encode motion to RVQ latents and codes, decode back, with a reconstruction report"},
       {"train-gen", "train the speech-to-motion generator (improved MeanFlow and baselines) on RVQ latents"},

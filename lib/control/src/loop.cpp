@@ -88,17 +88,11 @@ RunResult run_closed_loop(robot::RobotIO& io, Controller& controller, const Join
   ReferenceQueue queue(gains.default_q, o.queue);
   SafetyMonitor monitor(io.model(), o.safety);
   RunResult r;
-  r.joint_rms = Eigen::VectorXd::Zero(n);
-  Eigen::VectorXd sq = Eigen::VectorXd::Zero(n);
-  long sq_samples = 0;
-  double leg_sq = 0;
-  long leg_samples = 0;
+  TrackingAccumulator tracking(gains);
   double height_sq = 0;
   long height_samples = 0;
   bool tracking_now = false;  // this tick's reference is active and the robot is not in damping
   double height_ref = 0;
-  std::map<std::string, double> group_sq;
-  for (const char* g : {"arms", "waist", "legs"}) r.tracking[g] = GroupError{};
 
   const double clip_s = refs.frames() / o.control_hz;
   const double total_s = o.settle_s + o.repeats * clip_s + (o.repeats - 1) * o.gap_s + o.tail_s + 0.5;
@@ -174,21 +168,7 @@ RunResult run_closed_loop(robot::RobotIO& io, Controller& controller, const Join
       // The pelvis height is compared while the stream plays (the blends carry no root height).
       tracking_now = out.mode == QueueMode::kTracking && !monitor.damping();
       height_ref = target.root_pos.z();
-      if (out.mode != QueueMode::kIdle && !monitor.damping() && target.q.allFinite()) {
-        const Eigen::VectorXd err = state.q - target.q;
-        sq += err.cwiseAbs2();
-        ++sq_samples;
-        for (int j = 0; j < n; ++j) {
-          if (gains.group[j] == JointGroup::kLegs) {
-            leg_sq += std::pow(state.q[j] - gains.default_q[j], 2);
-            ++leg_samples;
-          }
-          GroupError& g = r.tracking[group_name(gains.group[j])];
-          group_sq[group_name(gains.group[j])] += err[j] * err[j];
-          g.max = std::max(g.max, std::abs(err[j]));
-          ++g.samples;
-        }
-      }
+      if (out.mode != QueueMode::kIdle && !monitor.damping()) tracking.add(state.q, target);
       monitor.check_state(state, t);
       monitor.check_reference(out, t);
       const bool stalled = o.inject.controller_stall_at_s >= 0 && t >= o.inject.controller_stall_at_s;
@@ -260,10 +240,9 @@ RunResult run_closed_loop(robot::RobotIO& io, Controller& controller, const Join
   r.nonfinite_torques = end.nonfinite_commands;
   r.mujoco_warnings = end.warnings;
   if (height_samples > 0) r.pelvis_height_rms_m = std::sqrt(height_sq / height_samples);
-  if (leg_samples > 0) r.leg_posture_rms_rad = std::sqrt(leg_sq / leg_samples);
-  if (sq_samples > 0) r.joint_rms = (sq / sq_samples).cwiseSqrt();
-  for (auto& [name, g] : r.tracking)
-    if (g.samples > 0) g.rms = std::sqrt(group_sq[name] / g.samples);
+  r.leg_posture_rms_rad = tracking.leg_posture_rms();
+  r.joint_rms = tracking.joint_rms();
+  r.tracking = tracking.groups();
   return r;
 }
 

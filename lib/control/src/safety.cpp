@@ -44,6 +44,7 @@ const char* fault_name(Fault f) {
     case Fault::kOverTemperature: return "over_temperature";
     case Fault::kModeMachine: return "mode_machine";
     case Fault::kSizeMismatch: return "size_mismatch";
+    case Fault::kCorruptState: return "corrupt_state";
   }
   return "?";
 }
@@ -97,6 +98,10 @@ void SafetyMonitor::clear() {
 }
 
 void SafetyMonitor::estop(double now, const std::string& source) { trip(Fault::kEstop, now, "e-stop from " + source); }
+
+void SafetyMonitor::report_fault(Fault f, double now, const std::string& detail) {
+  if (f != Fault::kNone) trip(f, now, detail);
+}
 
 Fault SafetyMonitor::check_command_age(double last_command_time, double now) {
   if (fault_ != Fault::kNone) return fault_;

@@ -2,6 +2,7 @@
 #include "sh/io/npy.h"
 
 #include <cmath>
+#include <algorithm>
 #include <cstring>
 #include <limits>
 #include <stdexcept>
@@ -376,6 +377,23 @@ NpyArray make_string(const std::string& utf8) {
   a.item_size = static_cast<int>(4 * chars);
   a.data.assign(4 * chars, 0);
   for (std::size_t i = 0; i < cps.size(); ++i) store<uint32_t>(a.data.data() + 4 * i, cps[i]);
+  return a;
+}
+
+NpyArray make_string_array(const std::vector<std::string>& utf8) {
+  std::vector<std::vector<uint32_t>> cps;
+  std::size_t chars = 1;
+  for (const std::string& s : utf8) {
+    cps.push_back(utf8_to_code_points(s));
+    chars = std::max(chars, cps.back().size());
+  }
+  NpyArray a;
+  a.dtype = DType::kUnicode;
+  a.shape = {static_cast<int64_t>(utf8.size())};
+  a.item_size = static_cast<int>(4 * chars);
+  a.data.assign(utf8.size() * 4 * chars, 0);
+  for (std::size_t i = 0; i < cps.size(); ++i)
+    for (std::size_t c = 0; c < cps[i].size(); ++c) store<uint32_t>(a.data.data() + 4 * (i * chars + c), cps[i][c]);
   return a;
 }
 

@@ -12,23 +12,6 @@
 namespace sh::retarget {
 namespace {
 
-io::NpyArray string_array(const std::vector<std::string>& names) {
-  std::size_t width = 1;
-  for (const std::string& n : names) width = std::max(width, n.size());
-  io::NpyArray a;
-  a.dtype = io::DType::kUnicode;
-  a.shape = {static_cast<int64_t>(names.size())};
-  a.item_size = static_cast<int>(4 * width);
-  a.data.assign(names.size() * 4 * width, 0);
-  for (std::size_t i = 0; i < names.size(); ++i) {
-    for (std::size_t c = 0; c < names[i].size(); ++c) {
-      // Joint names are ASCII; one UTF-32LE code unit per byte.
-      a.data[i * 4 * width + 4 * c] = static_cast<unsigned char>(names[i][c]);
-    }
-  }
-  return a;
-}
-
 std::vector<std::string> joint_names(const robot::RobotModel& model) {
   std::vector<std::string> n;
   for (const robot::Joint& j : model.joints) n.push_back(j.name);
@@ -46,7 +29,7 @@ void write_motion_npz(const std::filesystem::path& path, const RobotMotion& moti
   m["root_rot"] = io::make_array(motion.root_rot(), io::DType::kF8);
   m["dof_pos"] = io::make_array(motion.dof_pos(), io::DType::kF8);
   m["dof_vel"] = io::make_array(motion.dof_vel(), io::DType::kF8);
-  m["joint_names"] = string_array(joint_names(model));
+  m["joint_names"] = io::make_string_array(joint_names(model));
   if (!model.isaaclab_index.empty()) {
     std::vector<double> idx(model.isaaclab_index.begin(), model.isaaclab_index.end());
     m["hardware_to_isaaclab"] = io::make_vector(idx, io::DType::kI4);

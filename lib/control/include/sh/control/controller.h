@@ -1,6 +1,7 @@
 // What the closed loop asks of a controller: one motor command per 50 Hz tick.
 #pragma once
 
+#include <memory>
 #include <stdexcept>
 #include <string>
 
@@ -29,5 +30,17 @@ class Controller {
   }
   virtual void reset() {}
 };
+
+}  // namespace sh::control
+
+namespace sh::control {
+
+// A controller by its command-line name: "tsid" (the whole-body tracker), "baseline" (the
+// arms-only balance controller) or "onnx:FOLDER" (SONIC's encoder/decoder pair). The ONNX policy
+// reads its window every kPolicyWindowStep ticks: *window_step (may be null) receives the
+// queue's window step the controller needs (1 for the others). std::invalid_argument for an
+// unknown name; the policy's own errors name its files.
+std::unique_ptr<Controller> make_controller(const std::string& spec, const robot::RobotModel& model,
+                                            const JointGains& gains, int* window_step = nullptr);
 
 }  // namespace sh::control

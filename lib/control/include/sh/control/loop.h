@@ -24,6 +24,7 @@
 #include "sh/control/g1_gains.h"
 #include "sh/control/reference.h"
 #include "sh/control/safety.h"
+#include "sh/control/tracking.h"
 #include "sh/robot/robot_io.h"
 
 namespace sh::control {
@@ -59,11 +60,6 @@ struct RunOptions {
   // Called at frame_hz of simulated time (e.g. a video recorder's add_frame); empty: none.
   std::function<void()> on_frame;
   double frame_hz = 25.0;
-};
-
-struct GroupError {
-  double rms = 0, max = 0;
-  long samples = 0;
 };
 
 struct RunResult {

@@ -29,6 +29,7 @@
 //  * check_command_age (every command period): the controller's last command older than
 //      max_command_age_s (a slow or hung controller whose target the 500 Hz writer would repeat).
 //  * estop (any time, from the loop thread): the operator's e-stop, with its source named.
+//  * report_fault: a fault the transport found (corrupt states), latched the same way.
 //
 // Timing: with the state checks on every command period, damping starts within one PD period of
 // a fault being visible (a stale state within max_state_age_s + one period). The defaults are
@@ -72,6 +73,7 @@ enum class Fault {
   kOverTemperature,      // motor at or above max_temperature_c
   kModeMachine,          // the robot reports another G1 variant than expected
   kSizeMismatch,         // a state, reference or command without one entry per joint
+  kCorruptState,         // the link delivers states that fail their CRC (report_fault)
 };
 // A stable snake_case name for every fault ("none", "stale_state", ..., "size_mismatch").
 const char* fault_name(Fault f);
@@ -114,6 +116,8 @@ class SafetyMonitor {
   // Operator e-stop: latches Fault::kEstop with "e-stop from <source>" (unless a fault is
   // already latched, which is kept as the cause).
   void estop(double now, const std::string& source);
+  // A fault found outside the monitor (the DDS link's CRC check): latched like the others.
+  void report_fault(Fault f, double now, const std::string& detail);
 
   bool damping() const { return fault_ != Fault::kNone; }
   Fault fault() const { return fault_; }

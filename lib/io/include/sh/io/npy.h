@@ -50,6 +50,7 @@ NpyArray make_array(const std::vector<double>& values, std::vector<int64_t> shap
                     DType dtype = DType::kF4);
 NpyArray make_scalar(double value, DType dtype = DType::kI4);
 NpyArray make_string(const std::string& utf8);
+NpyArray make_string_array(const std::vector<std::string>& utf8);  // 1-D <U, the longest's width
 
 using NpzMembers = std::map<std::string, NpyArray>;
 

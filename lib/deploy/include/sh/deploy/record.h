@@ -1,0 +1,49 @@
+// Every writer period of a deploy, for replay and for looking at afterwards: the state the
+// command was computed from and the command sent, as an npz (docs/deploy.md lists its arrays).
+//
+//   time_s (T,)            since the writer started (host clock)
+//   phase (T,)             Phase as an integer (deploy.h order: 0 wait_state ... 6 done)
+//   state_tick (T,)        LowState_.tick [ms];  state_age_s (T,): from its host receive time
+//   state_q, state_dq, state_tau (T,n);  imu_quat (T,4) w x y z;  imu_gyro (T,3)
+//   cmd_q, cmd_dq, cmd_kp, cmd_kd, cmd_tau (T,n);  arm_weight (T,);  sent (T,) 1 = written
+//   joint_names (n,)
+#pragma once
+
+#include <filesystem>
+#include <vector>
+
+#include "sh/robot/model.h"
+#include "sh/robot/robot_io.h"
+
+namespace sh::deploy {
+
+enum class Phase;
+
+class Recorder {
+ public:
+  explicit Recorder(const robot::RobotModel& model, double reserve_s = 120.0, double hz = 500.0);
+  // t: since the writer started; state_age: how old the state was [s].
+  void add(double t, double state_age, Phase phase, const robot::LowState& state, const robot::MotorCommand& cmd,
+           double arm_weight, bool sent);
+  long size() const { return static_cast<long>(time_.size()); }
+  // Atomic (temporary name, then renamed).
+  void write(const std::filesystem::path& path) const;
+
+ private:
+  std::vector<std::string> names_;
+  int n_;
+  std::vector<float> time_, phase_, tick_, age_, weight_, sent_;
+  std::vector<float> q_, dq_, tau_, quat_, gyro_, cq_, cdq_, ckp_, ckd_, ctau_;
+};
+
+// A recording read back (for replay): the commands in order, at the writer's rate.
+struct Recording {
+  std::vector<std::string> joint_names;
+  std::vector<double> time_s;
+  std::vector<int> phase;
+  std::vector<robot::MotorCommand> commands;
+  std::vector<Eigen::VectorXd> state_q;
+};
+Recording read_recording(const std::filesystem::path& path);  // sh::Error "<file>: <problem>"
+
+}  // namespace sh::deploy

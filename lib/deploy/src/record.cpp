@@ -1,0 +1,108 @@
+// Deploy recordings (record.h).
+#include "sh/deploy/record.h"
+
+#include <cmath>
+
+#include "sh/core/error.h"
+#include "sh/io/npy.h"
+
+namespace sh::deploy {
+
+namespace {
+
+void append(std::vector<float>* v, const Eigen::VectorXd& x, int n) {
+  for (int i = 0; i < n; ++i) v->push_back(i < x.size() ? static_cast<float>(x[i]) : 0.0f);
+}
+
+io::NpyArray array(const std::vector<float>& v, int64_t rows, int64_t cols) {
+  std::vector<double> d(v.begin(), v.end());
+  if (cols == 0) return io::make_array(d, {rows});
+  return io::make_array(d, {rows, cols});
+}
+
+}  // namespace
+
+Recorder::Recorder(const robot::RobotModel& model, double reserve_s, double hz) : n_(model.nq()) {
+  for (const auto& j : model.joints) names_.push_back(j.name);
+  const size_t rows = static_cast<size_t>(reserve_s * hz);
+  for (auto* v : {&time_, &phase_, &tick_, &age_, &weight_, &sent_}) v->reserve(rows);
+  for (auto* v : {&q_, &dq_, &tau_, &cq_, &cdq_, &ckp_, &ckd_, &ctau_}) v->reserve(rows * n_);
+}
+
+void Recorder::add(double t, double state_age, Phase phase, const robot::LowState& s, const robot::MotorCommand& c,
+                   double w, bool sent) {
+  time_.push_back(static_cast<float>(t));
+  phase_.push_back(static_cast<float>(static_cast<int>(phase)));
+  tick_.push_back(static_cast<float>(s.tick));
+  age_.push_back(static_cast<float>(state_age));
+  weight_.push_back(static_cast<float>(w));
+  sent_.push_back(sent ? 1.0f : 0.0f);
+  append(&q_, s.q, n_);
+  append(&dq_, s.dq, n_);
+  append(&tau_, s.tau_est, n_);
+  append(&quat_, s.imu_quat, 4);
+  append(&gyro_, s.imu_gyro, 3);
+  append(&cq_, c.q, n_);
+  append(&cdq_, c.dq, n_);
+  append(&ckp_, c.kp, n_);
+  append(&ckd_, c.kd, n_);
+  append(&ctau_, c.tau, n_);
+}
+
+void Recorder::write(const std::filesystem::path& path) const {
+  const int64_t T = size();
+  io::NpzMembers m;
+  m["time_s"] = array(time_, T, 0);
+  m["phase"] = array(phase_, T, 0);
+  m["state_tick"] = array(tick_, T, 0);
+  m["state_age_s"] = array(age_, T, 0);
+  m["arm_weight"] = array(weight_, T, 0);
+  m["sent"] = array(sent_, T, 0);
+  m["state_q"] = array(q_, T, n_);
+  m["state_dq"] = array(dq_, T, n_);
+  m["state_tau"] = array(tau_, T, n_);
+  m["imu_quat"] = array(quat_, T, 4);
+  m["imu_gyro"] = array(gyro_, T, 3);
+  m["cmd_q"] = array(cq_, T, n_);
+  m["cmd_dq"] = array(cdq_, T, n_);
+  m["cmd_kp"] = array(ckp_, T, n_);
+  m["cmd_kd"] = array(ckd_, T, n_);
+  m["cmd_tau"] = array(ctau_, T, n_);
+  m["joint_names"] = io::make_string_array(names_);
+  io::write_npz(path, m);
+}
+
+}  // namespace sh::deploy
+
+namespace sh::deploy {
+
+Recording read_recording(const std::filesystem::path& path) {
+  const io::NpzFile f = io::read_npz(path);
+  Recording r;
+  r.joint_names = f.at("joint_names").to_strings();
+  const int n = static_cast<int>(r.joint_names.size());
+  r.time_s = f.at("time_s").to_doubles();
+  const int64_t T = static_cast<int64_t>(r.time_s.size());
+  for (double p : f.at("phase").to_doubles()) r.phase.push_back(static_cast<int>(p));
+  const char* keys[] = {"cmd_q", "cmd_dq", "cmd_kp", "cmd_kd", "cmd_tau", "state_q"};
+  std::vector<motion::RowMatrixXd> m;
+  for (const char* k : keys) {
+    io::require_shape(f.at(k), {T, n}, path.string(), k);
+    m.push_back(f.at(k).to_matrix());
+    if (k[0] == 'c' && !m.back().allFinite()) throw Error(path.string(), std::string("array '") + k + "' holds non-finite values");
+  }
+  if (static_cast<int64_t>(r.phase.size()) != T) throw Error(path.string(), "'phase' and 'time_s' differ in length");
+  for (int64_t t = 0; t < T; ++t) {
+    robot::MotorCommand c;
+    c.q = m[0].row(t).transpose();
+    c.dq = m[1].row(t).transpose();
+    c.kp = m[2].row(t).transpose();
+    c.kd = m[3].row(t).transpose();
+    c.tau = m[4].row(t).transpose();
+    r.commands.push_back(std::move(c));
+    r.state_q.push_back(m[5].row(t).transpose());
+  }
+  return r;
+}
+
+}  // namespace sh::deploy
