@@ -24,6 +24,9 @@
 #include "sh/deploy/deploy.h"
 #include "sh/deploy/record.h"
 #include "sh/io/npy.h"
+#include "sh/live/response.h"
+#include "sh/retarget/config.h"
+#include "sh/body/model.h"
 #include "sh/robot/g1.h"
 #include "sh/sim/simulator.h"
 #include "sh/testing/testing.h"
@@ -163,6 +166,49 @@ TEST(DeployOverBridge, Beat2ClipTracksAsInTheInProcessSimulation) {
   EXPECT_EQ(r.bridge["metrics"]["fell"], false) << r.bridge_log;
   EXPECT_EQ(r.bridge["metrics"]["commands_rejected"], 0);
   EXPECT_GT(r.deploy["metrics"]["streamed_s"].get<double>(), refs.frames() / 50.0);
+  expect_tracking_close(r.deploy, local);
+}
+
+// Every chunk of a live response, joined (what the deploy tool streams, made in-process).
+control::ReferenceMotion live_references(const std::string& text, const std::string& emotion) {
+  const generate::Generator generator = generate::Generator::load(SH_DEMO_MODEL_DIR);
+  const live::ResponsePipeline pipeline(generator, robot::g1_model(), body::standin_body(), retarget::load_config());
+  generate::GenerateOptions go;
+  go.emotion = emotion;
+  std::vector<control::ReferenceMotion> chunks;
+  pipeline.run(live::speak(text, emotion), go, [&](const control::ReferenceMotion& c) { chunks.push_back(c); });
+  control::ReferenceMotion all;
+  int rows = 0;
+  for (const auto& c : chunks) rows += c.frames();
+  const int n = robot::g1_model().nq();
+  all.root_pos.resize(rows, 3);
+  all.root_rot.resize(rows, 4);
+  all.dof_pos.resize(rows, n);
+  all.dof_vel.resize(rows, n);
+  int at = 0;
+  for (const auto& c : chunks) {
+    all.root_pos.middleRows(at, c.frames()) = c.root_pos;
+    all.root_rot.middleRows(at, c.frames()) = c.root_rot;
+    all.dof_pos.middleRows(at, c.frames()) = c.dof_pos;
+    all.dof_vel.middleRows(at, c.frames()) = c.dof_vel;
+    at += c.frames();
+  }
+  return all;
+}
+
+TEST(DeployOverBridge, LiveTextResponseTracksAsInTheInProcessSimulation) {
+  const fs::path dir = sh::testing::temp_dir("deploy_live");
+  const std::string text = "Thank you for coming today, it is really good to see you again.";
+  const control::ReferenceMotion refs = live_references(text, "happiness");
+  ASSERT_GT(refs.frames(), 150);
+  const control::RunResult local = in_process(refs);
+  ASSERT_FALSE(local.fell);
+  const PairRun r = deploy_against_bridge(dir, 152, {"--text", text, "--emotion", "happiness", "--ramp", "1"});
+  ASSERT_EQ(r.deploy_code, 0) << r.deploy_log;
+  EXPECT_EQ(r.deploy["metrics"]["stop_reason"], "references done");
+  EXPECT_EQ(r.bridge["metrics"]["fell"], false) << r.bridge_log;
+  EXPECT_EQ(r.deploy["metrics"]["live"]["reference_frames"], refs.frames());
+  EXPECT_EQ(r.deploy["metrics"]["queue_jumps"], 0);
   expect_tracking_close(r.deploy, local);
 }
 
