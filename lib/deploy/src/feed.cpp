@@ -1,6 +1,8 @@
 // Just-in-time hand-over of reference frames to the control thread (feed.h).
 #include "sh/deploy/feed.h"
 
+#include "sh/deploy/dds.h"
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -63,6 +65,7 @@ int ReferenceFeed::feed(control::ReferenceQueue* queue, double now) {
     items_.pop_front();
   }
   queue->push(m);
+  if (first_fed_host_ < 0) first_fed_host_ = host_now();
   if (boundary) hold_until_ = now + (queue->buffered() / fps_) + gap_s_;
   return k;
 }
@@ -75,6 +78,11 @@ bool ReferenceFeed::finished(const control::ReferenceQueue& queue) const {
 double ReferenceFeed::pending_s() const {
   std::lock_guard<std::mutex> lock(mutex_);
   return items_.size() / fps_;
+}
+
+double ReferenceFeed::first_fed_host_s() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return first_fed_host_;
 }
 
 long ReferenceFeed::frames_in() const {

@@ -32,6 +32,7 @@ class ReferenceFeed {
   bool finished(const control::ReferenceQueue& queue) const;
   double pending_s() const;  // frames waiting here [s]
   long frames_in() const;    // frames ever pushed
+  double first_fed_host_s() const;  // host_now() when frames first moved to the queue; -1 before
 
  private:
   struct Item {
@@ -44,6 +45,7 @@ class ReferenceFeed {
   bool closed_ = false;
   double hold_until_ = -1;  // no frames before this time (the gap after an utterance)
   long frames_in_ = 0;
+  double first_fed_host_ = -1;
 };
 
 }  // namespace sh::deploy
