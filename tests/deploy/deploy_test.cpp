@@ -234,6 +234,98 @@ TEST(DeployOverBridge, OperatorStopDampsWithinOneWriterPeriodAndRecordsTheEnd) {
   }
 }
 
+TEST(DeployOverBridge, ArmModeDrivesWaistAndArmsWhileTheMotionServiceBalances) {
+  const fs::path dir = sh::testing::temp_dir("deploy_arm");
+  const robot::RobotModel& model = robot::g1_model();
+  const control::JointGains gains = control::g1_gains(model);
+  control::testing::write_reference(dir / "arms.npz", control::testing::arm_motion(gains, 6.0), model);
+  const PairRun r = deploy_against_bridge(dir, 153, {"--refs", (dir / "arms.npz").string(), "--mode", "arm", "--ramp", "1"},
+                                          {}, 60);
+  ASSERT_EQ(r.deploy_code, 0) << r.deploy_log;
+  const nlohmann::json& b = r.bridge["metrics"];
+  EXPECT_EQ(b["motion_service"], "ai");  // arm mode releases nothing
+  EXPECT_EQ(b["commands_received"], 0);  // nothing on rt/lowcmd
+  EXPECT_GT(b["arm_sdk_received"].get<long>(), 3000);
+  EXPECT_EQ(b["fell"], false) << r.bridge_log;
+  const nlohmann::json& tr = r.deploy["metrics"]["tracking_error_rad"];
+  EXPECT_LT(tr["arms"]["rms"].get<double>(), 0.08) << tr.dump();
+  EXPECT_LT(tr["waist"]["rms"].get<double>(), 0.10) << tr.dump();
+  // The end lets go over 2 s: the weight falls from 1 to 0.
+  const io::NpzFile rec = io::read_npz(dir / "rec.npz");
+  const std::vector<double> w = rec.at("arm_weight").to_doubles(), phase = rec.at("phase").to_doubles();
+  ASSERT_GT(w.size(), 100u);
+  EXPECT_DOUBLE_EQ(w.back(), 0.0);
+  double max_stream = 0;
+  for (size_t t = 0; t < w.size(); ++t)
+    if (phase[t] == static_cast<int>(Phase::kStream)) max_stream = std::max(max_stream, w[t]);
+  EXPECT_DOUBLE_EQ(max_stream, 1.0);
+}
+
+TEST(DeployOverBridge, DryRunSendsNothing) {
+  const fs::path dir = sh::testing::temp_dir("deploy_dry");
+  const robot::RobotModel& model = robot::g1_model();
+  const control::JointGains gains = control::g1_gains(model);
+  control::testing::write_reference(dir / "arms.npz", control::testing::arm_motion(gains, 2.0), model);
+  Process bridge("socialhumanoid-sim-bridge", {"--domain", "154", "--iface", "lo", "--duration", "12", "--report",
+                                               (dir / "bridge.json").string()}, dir / "bridge.log");
+  const auto d = sh::testing::run_tool("socialhumanoid-deploy", {"--domain", "154", "--iface", "lo", "--autostart", "--quiet",
+                                                                 "--dry-run", "--ramp", "1", "--refs", (dir / "arms.npz").string(),
+                                                                 "--report", (dir / "deploy.json").string()});
+  EXPECT_EQ(d.exit_code, 0) << d.err;
+  EXPECT_EQ(bridge.wait(60), 0);
+  const nlohmann::json dj = read_json(dir / "deploy.json"), bj = read_json(dir / "bridge.json");
+  EXPECT_EQ(dj["metrics"]["commands_written"], 0);
+  EXPECT_GT(dj["metrics"]["writer_periods"].get<long>(), 2000);
+  EXPECT_GT(dj["metrics"]["states_received"].get<long>(), 2000);
+  EXPECT_EQ(bj["metrics"]["commands_received"], 0);
+  EXPECT_EQ(bj["metrics"]["motion_service"], "ai");  // a dry run releases nothing
+}
+
+TEST(DeployOverBridge, AnotherG1VariantIsRefusedBeforeAnyCommand) {
+  const fs::path dir = sh::testing::temp_dir("deploy_variant");
+  const robot::RobotModel& model = robot::g1_model();
+  const control::JointGains gains = control::g1_gains(model);
+  control::testing::write_reference(dir / "arms.npz", control::testing::arm_motion(gains, 2.0), model);
+  Process bridge("socialhumanoid-sim-bridge", {"--domain", "155", "--iface", "lo", "--lockstep", "--mode-machine", "6",
+                                               "--duration", "1", "--report", (dir / "bridge.json").string()},
+                 dir / "bridge.log");
+  const auto d = sh::testing::run_tool("socialhumanoid-deploy", {"--domain", "155", "--iface", "lo", "--autostart", "--quiet",
+                                                                 "--refs", (dir / "arms.npz").string(), "--record",
+                                                                 (dir / "rec.npz").string()});
+  EXPECT_EQ(d.exit_code, 1);
+  EXPECT_NE(d.err.find("mode_machine 6"), std::string::npos) << d.err;
+  EXPECT_NE(d.err.find("--any-variant"), std::string::npos) << d.err;
+  EXPECT_FALSE(fs::exists(dir / "rec.npz"));
+  bridge.signal(SIGINT);
+  EXPECT_EQ(bridge.wait(30), 0);
+  const nlohmann::json bj = read_json(dir / "bridge.json");
+  EXPECT_EQ(bj["metrics"]["commands_received"], 0);
+}
+
+TEST(DeployTool, BadInputIsRefusedByName) {
+  const fs::path dir = sh::testing::temp_dir("deploy_bad");
+  auto r = sh::testing::run_tool("socialhumanoid-deploy", {"--refs", (dir / "missing.npz").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("missing.npz: no such file or folder"), std::string::npos) << r.err;
+  r = sh::testing::run_tool("socialhumanoid-deploy", {"--text", "hi", "--refs", (dir / "x.npz").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("exactly one source"), std::string::npos) << r.err;
+  r = sh::testing::run_tool("socialhumanoid-deploy", {"--text", "hi", "--mode", "legs"});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("--mode"), std::string::npos) << r.err;
+  r = sh::testing::run_tool("socialhumanoid-deploy", {"--text", "hi", "--emotion", "sulky"});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("sulky"), std::string::npos) << r.err;
+  // No robot on the domain: a clear error after --wait-state, nothing written.
+  const robot::RobotModel& model = robot::g1_model();
+  control::testing::write_reference(dir / "arms.npz", control::testing::arm_motion(control::g1_gains(model), 1.0), model);
+  r = sh::testing::run_tool("socialhumanoid-deploy", {"--refs", (dir / "arms.npz").string(), "--domain", "156", "--iface", "lo",
+                                                      "--wait-state", "0.5", "--record", (dir / "rec.npz").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("no LowState on rt/lowstate (domain 156, interface lo)"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(dir / "rec.npz"));
+}
+
 struct FaultCase {
   const char* name;
   std::vector<std::string> bridge_args;

@@ -38,6 +38,7 @@ struct Options {
   double duration = 0, idle_exit = 0, latency = 0.002;
   double drop = 0, delay = 0, corrupt_crc_at = -1, nan_at = -1, stop_at = -1;
   unsigned seed = 1;
+  int mode_machine = 5;
 };
 
 int run(const Options& o) {
@@ -45,6 +46,7 @@ int run(const Options& o) {
     throw sh::Error("--physics", "must be realistic or ideal, not '" + o.physics + "'");
   if (!(o.drop >= 0 && o.drop < 1)) throw sh::Error("--drop", "must be in [0, 1)");
   if (!(o.delay >= 0 && o.delay <= 1)) throw sh::Error("--delay", "must be in [0, 1] s");
+  if (o.mode_machine < 1 || o.mode_machine > 255) throw sh::Error("--mode-machine", "must be in 1..255");
   if (!o.report.empty() && !fs::is_directory(fs::absolute(o.report).parent_path()))
     throw sh::Error(o.report, "the report's folder does not exist");
   if (o.model != "g1" && !fs::is_regular_file(o.model)) throw sh::Error(o.model, "no such MJCF file");
@@ -59,6 +61,7 @@ int run(const Options& o) {
   b.idle_exit_s = o.idle_exit;
   b.faults = {o.drop, o.delay, o.corrupt_crc_at, o.nan_at, o.stop_at};
   b.seed = o.seed;
+  b.mode_machine = o.mode_machine;
   sh::deploy::SimBridge bridge(b);
   signal(SIGINT, on_signal);
   signal(SIGTERM, on_signal);
@@ -76,7 +79,8 @@ int run(const Options& o) {
     report.config() = {{"domain", o.domain}, {"iface", o.iface}, {"physics", o.physics}, {"lockstep", o.lockstep},
                        {"motion_service", o.motion_service}, {"drop", o.drop}, {"delay_s", o.delay},
                        {"corrupt_crc_at_s", o.corrupt_crc_at}, {"nan_at_s", o.nan_at}, {"stop_at_s", o.stop_at},
-                       {"seed", o.seed}, {"model", o.model}};
+                       {"seed", o.seed}, {"model", o.model},
+                       {"mode_machine", o.mode_machine}};
     report.metrics() = r.to_json();
     report.doc()["machine"] = sh::machine_summary();
     report.write(o.report);
@@ -98,7 +102,9 @@ int main(int argc, char** argv) {
   app.add_option("--motion-service", o.motion_service,
                  "the motion service active at start (released by the MotionSwitcher; empty: debug mode)")
       ->capture_default_str();
-  app.add_flag("--no-crc-check", o.no_crc_check, "accept LowCmd_ without a valid CRC");
+  app.add_option("--mode-machine", o.mode_machine, "the G1 variant reported (5 = g1_29dof_rev_1_0)")->capture_default_str();
+  app.add_flag("--no-crc-check", o.no_crc_check,
+               "accept rt/lowcmd messages without a valid CRC (rt/arm_sdk is never checked: Unitree's example sends none)");
   app.add_option("--duration", o.duration, "stop after this many simulated seconds (0: never)")->capture_default_str();
   app.add_option("--idle-exit", o.idle_exit, "stop when no command came for this many seconds (0: never)")
       ->capture_default_str();

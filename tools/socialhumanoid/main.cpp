@@ -31,6 +31,7 @@ const std::map<std::string, std::string>& job_summaries() {
       {"sim-bridge", "the G1 in MuJoCo on the robot's DDS topics, for deploy and unitree_sdk2 programs"},
       {"train-rvq", "train the part-wise RVQ-VAE motion tokenizer (libtorch, CPU)"},
       {"rvq", "encode motion to RVQ latents and codes, decode back, with a reconstruction report"},
+      {"train-fgd", "train the FGD feature extractor (the motion autoencoder the BEAT2 FGD uses)"},
       {"train-gen", "train the speech-to-motion generator (improved MeanFlow and baselines) on RVQ latents"},
       {"generate", "speech + emotion to full-body motion (BEAT2 npz), one step per window"},
       {"motion", "motion files: FK to joint positions, 333-d encode/decode, frame-rate resampling"},

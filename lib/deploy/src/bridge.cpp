@@ -87,11 +87,22 @@ struct SimBridge::Impl {
     const int n = sim.num_joints();
     LowCmdMsg msg;
     if (service_active) {
-      if (step % 10 == 0) stand_cmd = stand.command(sim.state(), idle.tick(), gains);
+      const bool have_arm = arm_sdk.latest(&msg);
+      const double w = have_arm ? std::clamp(static_cast<double>(msg.motor_cmd[kArmSdkWeightSlot].q), 0.0, 1.0) : 0.0;
+      const robot::MotorCommand a = have_arm ? unpack_low_cmd(msg, n) : robot::MotorCommand::zero(n);
+      if (step % 10 == 0) {
+        // The service balances for the upper body the client asks for: its reference takes the
+        // arm_sdk targets (weighted), the legs stay at the standing pose.
+        control::QueueOutput refs = idle.tick();
+        if (have_arm)
+          for (auto& f : refs.window)
+            for (int j = 0; j < n; ++j)
+              if (gains.group[j] != control::JointGroup::kLegs && msg.motor_cmd[j].mode == 1)
+                f.q[j] += w * (a.q[j] - f.q[j]);
+        stand_cmd = stand.command(sim.state(), refs, gains);
+      }
       robot::MotorCommand c = stand_cmd;
-      if (arm_sdk.latest(&msg)) {
-        const double w = std::clamp(static_cast<double>(msg.motor_cmd[kArmSdkWeightSlot].q), 0.0, 1.0);
-        const robot::MotorCommand a = unpack_low_cmd(msg, n);
+      if (have_arm) {
         for (int j = 0; j < n; ++j) {
           if (gains.group[j] == control::JointGroup::kLegs || msg.motor_cmd[j].mode != 1) continue;
           c.q[j] += w * (a.q[j] - c.q[j]);

@@ -151,6 +151,11 @@ struct Deployment::Impl {
   bool have_cmd = false;
   double last_cmd_time = 0;
   std::atomic<bool> go{false};
+  // What the status line shows, written by the threads that own the values.
+  std::atomic<long> status_written{0};
+  std::atomic<double> status_queue_s{0};
+  std::atomic<bool> status_damping{false};
+  std::atomic<double> status_t0{0};
 
   double t0 = 0;           // writer start (host clock)
   std::atomic<double> ramp_t0{0};  // ramp start (host clock)
@@ -212,6 +217,7 @@ struct Deployment::Impl {
     timespec next{};
     clock_gettime(CLOCK_MONOTONIC, &next);
     t0 = host_now();
+    status_t0 = t0;
     ramp_q0 = state.q;
     ramp_t0 = t0;
     double prev_wake = -1, last_recv = state.received, stop_t = -1;
@@ -239,7 +245,7 @@ struct Deployment::Impl {
       }
       if (g_signals.load() > 0) request_stop("SIGINT");
       const uint16_t buttons = remote_buttons(msg.wireless_remote);
-      if (buttons & kSelect) request_stop("the remote's select button");
+      const bool estop = buttons & kSelect;  // the remote's select: damping at once (unitree_rl_gym)
       if (buttons & kA) go = true;
       const Phase ph = phase;
       if (ph == Phase::kDamping && (buttons & kStart)) {
@@ -252,10 +258,13 @@ struct Deployment::Impl {
         if (reader.rejected_in_a_row() >= o.max_crc_failures)
           monitor.report_fault(control::Fault::kCorruptState, now,
                                std::to_string(reader.rejected_in_a_row()) + " states in a row failed their CRC");
+        if (estop) monitor.estop(now, "the remote's select button");
         monitor.check_state(state, now);
-        if (ph == Phase::kRamp || ph == Phase::kHold || ph == Phase::kStream) {
+        // The controller must deliver from the ramp on; before its first command the age counts
+        // from the ramp's start, so one that never answers is caught too.
+        if ((ph == Phase::kRamp || ph == Phase::kHold || ph == Phase::kStream) && o.replay.empty()) {
           std::lock_guard<std::mutex> c(cmd_mutex);
-          if (have_cmd) monitor.check_command_age(last_cmd_time, now);
+          monitor.check_command_age(have_cmd ? last_cmd_time : ramp_t0.load(), now);
         }
         if (phase != Phase::kStop && (monitor.damping() || stop_requested)) {
           if (monitor.damping()) {
@@ -307,10 +316,14 @@ struct Deployment::Impl {
         }
         case Phase::kStream: {
           if (!o.replay.empty()) {
-            if (replay_at < o.replay.size()) cmd = o.replay[replay_at++];
+            if (replay_at < o.replay.size()) {
+              cmd = o.replay[replay_at++];
+              std::lock_guard<std::mutex> lock(monitor_mutex);
+              // A recorded command that fails the target checks latches damping; this period
+              // still sends it guarded, the next one damps.
+              monitor.check_command(cmd, now);
+            }
             if (replay_at == o.replay.size()) request_stop("replay done");
-            std::lock_guard<std::mutex> c(cmd_mutex);
-            last_cmd_time = now;
             break;
           }
           std::lock_guard<std::mutex> c(cmd_mutex);
@@ -349,6 +362,8 @@ struct Deployment::Impl {
       last_weight = weight;
       const bool sent = writer && writer->write(wire);
       if (sent) ++r.commands_written;
+      status_written = r.commands_written;
+      status_damping = monitor.damping();
       recorder.add(now - t0, now - state.received, command_phase, state, cmd, arm ? weight : 1.0, sent);
     }
     r.crc_failures = reader.rejected();
@@ -395,6 +410,7 @@ struct Deployment::Impl {
         t = now - stream_t0;
         if (feed.feed(&queue, t) > 0 && r.first_reference_s < 0) r.first_reference_s = now - t0;
         r.queue_depth_max_s = std::max(r.queue_depth_max_s, queue.buffered() / o.control_hz);
+      status_queue_s = queue.buffered() / o.control_hz;
         out = queue.tick();
       } else {
         out = standing.tick();
@@ -414,12 +430,16 @@ struct Deployment::Impl {
       if (damping) continue;
       if (ph == Phase::kStream && out.mode != control::QueueMode::kIdle) tracking.add(state.q, out.window[0]);
       const double c0 = host_now();
+      // Arm mode sends the controller's waist and arm targets too: with the low PD gains a bare
+      // reference sags under the upper body's weight (measured: waist 0.16 rad RMS against 0.11).
       robot::MotorCommand cmd = controller.command(state, out, gains);
       compute_ms.push_back(1e3 * (host_now() - c0));
       {
         std::lock_guard<std::mutex> lock(monitor_mutex);
         monitor.check_command(cmd, now);
+        damping = monitor.damping();
       }
+      if (damping) continue;  // a command that failed its checks never reaches the writer
       {
         std::lock_guard<std::mutex> lock(cmd_mutex);
         latest_cmd = std::move(cmd);
@@ -457,6 +477,7 @@ struct Deployment::Impl {
     if (!arm && o.release_motion_service && !o.dry_run) {
       MotionSwitcherClient switcher(participant);
       r.release = switcher.release(o.release_timeout_s, 5, 5.0);
+      if (o.print_status) std::fprintf(stderr, "[deploy] MotionSwitcher: %s\n", r.release.c_str());
     } else {
       r.release = arm ? "arm mode: Unitree's controller stays active" : "not released (dry run or --no-release)";
     }
@@ -472,8 +493,9 @@ struct Deployment::Impl {
           std::this_thread::sleep_for(std::chrono::seconds(1));
           if (status_stop) break;
           std::fprintf(stderr, "[deploy] %s t=%.1fs states %ld crc-bad %ld cmds %ld queue %.1fs pending %.1fs %s\n",
-                       phase_name(phase), host_now() - t0, reader.count(), reader.rejected(), r.commands_written,
-                       r.queue_depth_max_s, feed.pending_s(), monitor.damping() ? "DAMPING" : "ok");
+                       phase_name(phase), host_now() - status_t0.load(), reader.count(), reader.rejected(),
+                       status_written.load(), status_queue_s.load(), feed.pending_s(),
+                       status_damping ? "DAMPING" : "ok");
         }
       });
     }

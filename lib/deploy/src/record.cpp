@@ -25,15 +25,17 @@ io::NpyArray array(const std::vector<float>& v, int64_t rows, int64_t cols) {
 Recorder::Recorder(const robot::RobotModel& model, double reserve_s, double hz) : n_(model.nq()) {
   for (const auto& j : model.joints) names_.push_back(j.name);
   const size_t rows = static_cast<size_t>(reserve_s * hz);
-  for (auto* v : {&time_, &phase_, &tick_, &age_, &weight_, &sent_}) v->reserve(rows);
+  time_.reserve(rows);
+  tick_.reserve(rows);
+  for (auto* v : {&phase_, &age_, &weight_, &sent_}) v->reserve(rows);
   for (auto* v : {&q_, &dq_, &tau_, &cq_, &cdq_, &ckp_, &ckd_, &ctau_}) v->reserve(rows * n_);
 }
 
 void Recorder::add(double t, double state_age, Phase phase, const robot::LowState& s, const robot::MotorCommand& c,
                    double w, bool sent) {
-  time_.push_back(static_cast<float>(t));
+  time_.push_back(t);
   phase_.push_back(static_cast<float>(static_cast<int>(phase)));
-  tick_.push_back(static_cast<float>(s.tick));
+  tick_.push_back(static_cast<double>(s.tick));
   age_.push_back(static_cast<float>(state_age));
   weight_.push_back(static_cast<float>(w));
   sent_.push_back(sent ? 1.0f : 0.0f);
@@ -52,9 +54,9 @@ void Recorder::add(double t, double state_age, Phase phase, const robot::LowStat
 void Recorder::write(const std::filesystem::path& path) const {
   const int64_t T = size();
   io::NpzMembers m;
-  m["time_s"] = array(time_, T, 0);
+  m["time_s"] = io::make_array(time_, {T}, io::DType::kF8);
   m["phase"] = array(phase_, T, 0);
-  m["state_tick"] = array(tick_, T, 0);
+  m["state_tick"] = io::make_array(tick_, {T}, io::DType::kF8);
   m["state_age_s"] = array(age_, T, 0);
   m["arm_weight"] = array(weight_, T, 0);
   m["sent"] = array(sent_, T, 0);

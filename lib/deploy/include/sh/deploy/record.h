@@ -1,7 +1,8 @@
-// Every writer period of a deploy, for replay and for looking at afterwards: the state the
-// command was computed from and the command sent, as an npz (docs/deploy.md lists its arrays).
+// Every writer period of a deploy, for replay and for looking at afterwards: the newest state
+// when the command was sent (the 50 Hz controller computed it from one up to 20 ms older) and the
+// command, as an npz (docs/deploy.md lists its arrays).
 //
-//   time_s (T,)            since the writer started (host clock)
+//   time_s (T,)            since the writer started (host clock); float64, as state_tick
 //   phase (T,)             Phase as an integer (deploy.h order: 0 wait_state ... 6 done)
 //   state_tick (T,)        LowState_.tick [ms];  state_age_s (T,): from its host receive time
 //   state_q, state_dq, state_tau (T,n);  imu_quat (T,4) w x y z;  imu_gyro (T,3)
@@ -32,7 +33,8 @@ class Recorder {
  private:
   std::vector<std::string> names_;
   int n_;
-  std::vector<float> time_, phase_, tick_, age_, weight_, sent_;
+  std::vector<double> time_, tick_;
+  std::vector<float> phase_, age_, weight_, sent_;
   std::vector<float> q_, dq_, tau_, quat_, gyro_, cq_, cdq_, ckp_, ckd_, ctau_;
 };
 
