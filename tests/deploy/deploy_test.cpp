@@ -326,6 +326,35 @@ TEST(DeployTool, BadInputIsRefusedByName) {
   EXPECT_FALSE(fs::exists(dir / "rec.npz"));
 }
 
+TEST(DeployOverBridge, ARecordingReplaysTheReferencesItTracked) {
+  const fs::path dir = sh::testing::temp_dir("deploy_replay");
+  const robot::RobotModel& model = robot::g1_model();
+  const control::JointGains gains = control::g1_gains(model);
+  control::testing::write_reference(dir / "arms.npz", control::testing::arm_motion(gains, 3.0), model);
+  const PairRun first = deploy_against_bridge(dir, 157, {"--refs", (dir / "arms.npz").string(), "--ramp", "1"}, {}, 60);
+  ASSERT_EQ(first.deploy_code, 0) << first.deploy_log;
+  const Recording rec = read_recording(dir / "rec.npz");
+  long streamed = 0;  // writer periods (500 Hz) in the stream phase: one reference frame per 10
+  for (int p : rec.phase) streamed += p == static_cast<int>(Phase::kStream);
+  EXPECT_NEAR(rec.references.frames(), streamed / 10.0, 3.0);
+  fs::rename(dir / "rec.npz", dir / "first.npz");
+  const PairRun again = deploy_against_bridge(dir, 158, {"--replay", (dir / "first.npz").string(), "--ramp", "1"}, {}, 60);
+  ASSERT_EQ(again.deploy_code, 0) << again.deploy_log;
+  EXPECT_EQ(again.deploy["metrics"]["stop_reason"], "references done");
+  EXPECT_EQ(again.bridge["metrics"]["fell"], false);
+  // The replay tracked the same references: after its own 1 s blend in, frame for frame.
+  const control::ReferenceMotion& a = rec.references;
+  const control::ReferenceMotion& b = read_recording(dir / "rec.npz").references;
+  ASSERT_GT(a.frames(), 150);
+  ASSERT_GE(b.frames(), a.frames());
+  const int from = 55;
+  const double diff = (a.dof_pos.middleRows(from, a.frames() - from) - b.dof_pos.middleRows(from, a.frames() - from))
+                          .cwiseAbs().maxCoeff();
+  EXPECT_LT(diff, 1e-5);
+  const double moved = (a.dof_pos.bottomRows(a.frames() - from).rowwise() - a.dof_pos.row(from)).cwiseAbs().maxCoeff();
+  EXPECT_GT(moved, 0.2);  // the comparison is over motion, not a standing pose
+}
+
 struct FaultCase {
   const char* name;
   std::vector<std::string> bridge_args;

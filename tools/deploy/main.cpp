@@ -3,7 +3,7 @@
 //   socialhumanoid deploy --refs g1.npz|FOLDER... | --text "..." | --audio speech.wav [--emotion E]
 //                         [--iface eth0] [--domain 0] [--mode full|arm] [--dry-run] [--autostart]
 //                         [--controller tsid|baseline|onnx:FOLDER] [--record rec.npz] [--report r.json]
-//   socialhumanoid deploy --replay rec.npz ...   (the recorded commands, sent again)
+//   socialhumanoid deploy --replay rec.npz ...   (the references a recording tracked, streamed again)
 //
 // Full mode releases Unitree's motion service and drives all 29 joints through the whole-body
 // controller; arm mode drives the waist and arms on rt/arm_sdk while Unitree's controller keeps
@@ -127,13 +127,16 @@ int run(const Options& o) {
   d.record = o.record;
   d.print_status = !o.quiet;
 
-  // A replay sends the recorded streaming commands again, one per writer period.
+  // A replay streams the references the recording tracked again, through the controller.
   if (!o.replay.empty()) {
     if (replay.joint_names.size() != static_cast<size_t>(robot.nq()))
       throw sh::Error(o.replay, "recorded for " + std::to_string(replay.joint_names.size()) + " joints, not the G1's 29");
-    for (size_t t = 0; t < replay.commands.size(); ++t)
-      if (replay.phase[t] == static_cast<int>(sh::deploy::Phase::kStream)) d.replay.push_back(replay.commands[t]);
-    if (d.replay.empty()) throw sh::Error(o.replay, "the recording holds no streamed commands");
+    for (int j = 0; j < robot.nq(); ++j)
+      if (replay.joint_names[j] != robot.joints[j].name)
+        throw sh::Error(o.replay, "joint " + std::to_string(j) + " is '" + replay.joint_names[j] + "', not '" +
+                                      robot.joints[j].name + "'");
+    if (replay.references.frames() == 0) throw sh::Error(o.replay, "the recording holds no streamed references");
+    files.push_back(replay.references);
   }
 
   sh::deploy::Deployment deployment(robot, *controller, gains, feed, d);
@@ -152,13 +155,11 @@ int run(const Options& o) {
       feed.end_utterance();
       feed.close();
     });
-  } else if (o.replay.empty()) {
+  } else {
     for (const auto& m : files) {
       feed.push(m);
       feed.end_utterance();
     }
-    feed.close();
-  } else {
     feed.close();
   }
   const auto t0 = std::chrono::steady_clock::now();
@@ -225,7 +226,7 @@ int main(int argc, char** argv) {
   app.add_option("--precision", o.precision, "live: fp32, bf16 or int8")->capture_default_str();
   app.add_option("--cfg", o.cfg, "live: guidance scale")->capture_default_str();
   app.add_option("--seed", o.seed, "live: generation seed")->capture_default_str();
-  app.add_option("--replay", o.replay, "a deploy recording (--record) whose streamed motion is played again");
+  app.add_option("--replay", o.replay, "a deploy recording (--record): the references it streamed are streamed again, through the controller");
   app.add_option("--iface", o.iface, "network interface wired to the robot (e.g. eth0; lo for the sim bridge)");
   app.add_option("--domain", o.domain, "DDS domain (0 = the robot; the sim bridge's default is 1)")->capture_default_str();
   app.add_option("--mode", o.mode, "full (low-level, after releasing the motion service) or arm (rt/arm_sdk)")

@@ -148,6 +148,8 @@ struct Deployment::Impl {
   robot::LowState latest_state;
   std::mutex cmd_mutex;  // guards latest_cmd, have_cmd, last_cmd_time
   robot::MotorCommand latest_cmd;
+  control::RefFrame latest_target;  // the reference frame latest_cmd tracks
+  long latest_tick = -1;            // the control tick that made latest_cmd
   bool have_cmd = false;
   double last_cmd_time = 0;
   std::atomic<bool> go{false};
@@ -223,8 +225,12 @@ struct Deployment::Impl {
     double prev_wake = -1, last_recv = state.received, stop_t = -1;
     bool fault_stop = false;
     double arm_weight_at_stop = 1.0, last_weight = 0.0;
-    size_t replay_at = 0;
     robot::MotorCommand cmd = gains_command(state.q), stop_cmd;
+    control::RefFrame standing;  // what is recorded as tracked outside streaming
+    standing.q = gains.default_q;
+    standing.dq = Eigen::VectorXd::Zero(n);
+    control::RefFrame target = standing;
+    long target_tick = -1;
     phase = o.autostart ? Phase::kRamp : Phase::kDamping;
     LowStateMsg msg;
     LowCmdMsg wire;
@@ -262,7 +268,7 @@ struct Deployment::Impl {
         monitor.check_state(state, now);
         // The controller must deliver from the ramp on; before its first command the age counts
         // from the ramp's start, so one that never answers is caught too.
-        if ((ph == Phase::kRamp || ph == Phase::kHold || ph == Phase::kStream) && o.replay.empty()) {
+        if (ph == Phase::kRamp || ph == Phase::kHold || ph == Phase::kStream) {
           std::lock_guard<std::mutex> c(cmd_mutex);
           monitor.check_command_age(have_cmd ? last_cmd_time : ramp_t0.load(), now);
         }
@@ -293,6 +299,8 @@ struct Deployment::Impl {
       // The phase's command (recorded under this phase; the switch may move to the next).
       const Phase command_phase = phase;
       double weight = 1.0;  // arm mode's blend weight
+      target = standing;
+      target_tick = -1;
       switch (phase.load()) {
         case Phase::kDamping:
           cmd = monitor.damping_command(state);
@@ -315,19 +323,8 @@ struct Deployment::Impl {
           break;
         }
         case Phase::kStream: {
-          if (!o.replay.empty()) {
-            if (replay_at < o.replay.size()) {
-              cmd = o.replay[replay_at++];
-              std::lock_guard<std::mutex> lock(monitor_mutex);
-              // A recorded command that fails the target checks latches damping; this period
-              // still sends it guarded, the next one damps.
-              monitor.check_command(cmd, now);
-            }
-            if (replay_at == o.replay.size()) request_stop("replay done");
-            break;
-          }
           std::lock_guard<std::mutex> c(cmd_mutex);
-          if (have_cmd) cmd = latest_cmd;
+          if (have_cmd) cmd = latest_cmd, target = latest_target, target_tick = latest_tick;
           break;
         }
         case Phase::kStop: {
@@ -364,7 +361,8 @@ struct Deployment::Impl {
       if (sent) ++r.commands_written;
       status_written = r.commands_written;
       status_damping = monitor.damping();
-      recorder.add(now - t0, now - state.received, command_phase, state, cmd, arm ? weight : 1.0, sent);
+      recorder.add(now - t0, now - state.received, command_phase, state, cmd, target, target_tick, arm ? weight : 1.0,
+                   sent);
     }
     r.crc_failures = reader.rejected();
     r.states_received = reader.count();
@@ -393,7 +391,6 @@ struct Deployment::Impl {
       const Phase ph = phase;
       if (ph == Phase::kStop) break;  // damping from here: nothing more to compute
       if (ph != Phase::kRamp && ph != Phase::kHold && ph != Phase::kStream) continue;
-      if (!o.replay.empty() && ph == Phase::kStream) continue;  // the writer sends the recording
       if (!active) {
         controller.reset();
         active = true;
@@ -443,6 +440,8 @@ struct Deployment::Impl {
       {
         std::lock_guard<std::mutex> lock(cmd_mutex);
         latest_cmd = std::move(cmd);
+        latest_target = out.window[0];
+        latest_tick = r.control_ticks;
         have_cmd = true;
         last_cmd_time = now;
       }
@@ -509,7 +508,7 @@ struct Deployment::Impl {
     r.control_compute = summarize(compute_ms);
     r.tracking = tracking.groups();
     r.joint_rms = tracking.joint_rms();
-    r.completed = r.fault == control::Fault::kNone && (r.stop_reason == "references done" || r.stop_reason == "replay done");
+    r.completed = r.fault == control::Fault::kNone && r.stop_reason == "references done";
     if (!o.record.empty()) recorder.write(o.record);
     return r;
   }

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "sh/core/error.h"
+#include "sh/deploy/deploy.h"
 #include "sh/io/npy.h"
 
 namespace sh::deploy {
@@ -26,13 +27,15 @@ Recorder::Recorder(const robot::RobotModel& model, double reserve_s, double hz) 
   for (const auto& j : model.joints) names_.push_back(j.name);
   const size_t rows = static_cast<size_t>(reserve_s * hz);
   time_.reserve(rows);
+  ref_tick_.reserve(rows);
   tick_.reserve(rows);
   for (auto* v : {&phase_, &age_, &weight_, &sent_}) v->reserve(rows);
-  for (auto* v : {&q_, &dq_, &tau_, &cq_, &cdq_, &ckp_, &ckd_, &ctau_}) v->reserve(rows * n_);
+  for (auto* v : {&q_, &dq_, &tau_, &cq_, &cdq_, &ckp_, &ckd_, &ctau_, &rq_, &rdq_}) v->reserve(rows * n_);
 }
 
 void Recorder::add(double t, double state_age, Phase phase, const robot::LowState& s, const robot::MotorCommand& c,
-                   double w, bool sent) {
+                   const control::RefFrame& target, long target_tick, double w, bool sent) {
+  ref_tick_.push_back(static_cast<double>(target_tick));
   time_.push_back(t);
   phase_.push_back(static_cast<float>(static_cast<int>(phase)));
   tick_.push_back(static_cast<double>(s.tick));
@@ -49,6 +52,10 @@ void Recorder::add(double t, double state_age, Phase phase, const robot::LowStat
   append(&ckp_, c.kp, n_);
   append(&ckd_, c.kd, n_);
   append(&ctau_, c.tau, n_);
+  append(&rq_, target.q, n_);
+  append(&rdq_, target.dq, n_);
+  append(&rpos_, target.root_pos, 3);
+  append(&rrot_, target.root_rot, 4);
 }
 
 void Recorder::write(const std::filesystem::path& path) const {
@@ -70,6 +77,11 @@ void Recorder::write(const std::filesystem::path& path) const {
   m["cmd_kp"] = array(ckp_, T, n_);
   m["cmd_kd"] = array(ckd_, T, n_);
   m["cmd_tau"] = array(ctau_, T, n_);
+  m["ref_tick"] = io::make_array(ref_tick_, {T}, io::DType::kF8);
+  m["ref_q"] = array(rq_, T, n_);
+  m["ref_dq"] = array(rdq_, T, n_);
+  m["ref_root_pos"] = array(rpos_, T, 3);
+  m["ref_root_rot"] = array(rrot_, T, 4);
   m["joint_names"] = io::make_string_array(names_);
   io::write_npz(path, m);
 }
@@ -86,14 +98,21 @@ Recording read_recording(const std::filesystem::path& path) {
   r.time_s = f.at("time_s").to_doubles();
   const int64_t T = static_cast<int64_t>(r.time_s.size());
   for (double p : f.at("phase").to_doubles()) r.phase.push_back(static_cast<int>(p));
-  const char* keys[] = {"cmd_q", "cmd_dq", "cmd_kp", "cmd_kd", "cmd_tau", "state_q"};
+  const char* keys[] = {"cmd_q", "cmd_dq", "cmd_kp", "cmd_kd", "cmd_tau", "state_q", "ref_q", "ref_dq"};
   std::vector<motion::RowMatrixXd> m;
   for (const char* k : keys) {
     io::require_shape(f.at(k), {T, n}, path.string(), k);
     m.push_back(f.at(k).to_matrix());
-    if (k[0] == 'c' && !m.back().allFinite()) throw Error(path.string(), std::string("array '") + k + "' holds non-finite values");
+    if (k[0] != 's' && !m.back().allFinite())
+      throw Error(path.string(), std::string("array '") + k + "' holds non-finite values");
   }
+  io::require_shape(f.at("ref_root_pos"), {T, 3}, path.string(), "ref_root_pos");
+  io::require_shape(f.at("ref_root_rot"), {T, 4}, path.string(), "ref_root_rot");
+  const motion::RowMatrixXd pos = f.at("ref_root_pos").to_matrix(), rot = f.at("ref_root_rot").to_matrix();
   if (static_cast<int64_t>(r.phase.size()) != T) throw Error(path.string(), "'phase' and 'time_s' differ in length");
+  const std::vector<double> ticks = f.at("ref_tick").to_doubles();
+  if (static_cast<int64_t>(ticks.size()) != T) throw Error(path.string(), "'ref_tick' and 'time_s' differ in length");
+  std::vector<int> rows;  // one per control tick of the stream
   for (int64_t t = 0; t < T; ++t) {
     robot::MotorCommand c;
     c.q = m[0].row(t).transpose();
@@ -103,6 +122,21 @@ Recording read_recording(const std::filesystem::path& path) {
     c.tau = m[4].row(t).transpose();
     r.commands.push_back(std::move(c));
     r.state_q.push_back(m[5].row(t).transpose());
+    if (r.phase[t] != static_cast<int>(Phase::kStream)) continue;
+    if (ticks[t] >= 0 && (rows.empty() || ticks[t] != ticks[rows.back()])) rows.push_back(static_cast<int>(t));
+  }
+  control::ReferenceMotion& ref = r.references;
+  ref.fps = 50.0;
+  const int k = static_cast<int>(rows.size());
+  ref.dof_pos.resize(k, n);
+  ref.dof_vel.resize(k, n);
+  ref.root_pos.resize(k, 3);
+  ref.root_rot.resize(k, 4);
+  for (int i = 0; i < k; ++i) {
+    ref.dof_pos.row(i) = m[6].row(rows[i]);
+    ref.dof_vel.row(i) = m[7].row(rows[i]);
+    ref.root_pos.row(i) = pos.row(rows[i]);
+    ref.root_rot.row(i) = rot.row(rows[i]);
   }
   return r;
 }

@@ -19,10 +19,6 @@
 // and back to 0 over 2 s at the end; a fault drops the weight to 0 at once (Unitree's controller
 // takes the arms back) instead of damping.
 //
-// A replay streams recorded commands instead of the controller's (the controller still balances
-// the ramp and the hold); each replayed command gets the target checks and guard(), and the
-// state checks run as always.
-//
 // The operator: the remote's start button (or `autostart`) starts, A says go (also when pressed
 // early), select is the e-stop (the fault kEstop); request_stop() (SIGINT, a program) stops from
 // any thread. Ctrl-C during the MotionSwitcher release takes effect once the release returns.
@@ -73,9 +69,6 @@ struct DeployOptions {
   int max_crc_failures = 5;           // corrupt states in a row that trip corrupt_state (10 ms)
   control::QueueOptions queue;
   std::filesystem::path record;       // npz of every period's state and command (empty: none)
-  // Replay: these commands (one per writer period, a recording's streamed ones) are sent while
-  // streaming instead of the controller's, with the state and target checks; the feed is not read.
-  std::vector<robot::MotorCommand> replay;
   bool print_status = true;           // one status line per second on stderr
 };
 

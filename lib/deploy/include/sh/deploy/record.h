@@ -7,12 +7,16 @@
 //   state_tick (T,)        LowState_.tick [ms];  state_age_s (T,): from its host receive time
 //   state_q, state_dq, state_tau (T,n);  imu_quat (T,4) w x y z;  imu_gyro (T,3)
 //   cmd_q, cmd_dq, cmd_kp, cmd_kd, cmd_tau (T,n);  arm_weight (T,);  sent (T,) 1 = written
+//   ref_q, ref_dq (T,n), ref_root_pos (T,3), ref_root_rot (T,4): the reference frame the command
+//                          tracks (the default pose outside streaming); ref_tick (T,): the
+//                          control tick that made the command (-1 outside streaming)
 //   joint_names (n,)
 #pragma once
 
 #include <filesystem>
 #include <vector>
 
+#include "sh/control/reference.h"
 #include "sh/robot/model.h"
 #include "sh/robot/robot_io.h"
 
@@ -25,7 +29,7 @@ class Recorder {
   explicit Recorder(const robot::RobotModel& model, double reserve_s = 120.0, double hz = 500.0);
   // t: since the writer started; state_age: how old the state was [s].
   void add(double t, double state_age, Phase phase, const robot::LowState& state, const robot::MotorCommand& cmd,
-           double arm_weight, bool sent);
+           const control::RefFrame& target, long target_tick, double arm_weight, bool sent);
   long size() const { return static_cast<long>(time_.size()); }
   // Atomic (temporary name, then renamed).
   void write(const std::filesystem::path& path) const;
@@ -33,19 +37,23 @@ class Recorder {
  private:
   std::vector<std::string> names_;
   int n_;
-  std::vector<double> time_, tick_;
+  std::vector<double> time_, tick_, ref_tick_;
   std::vector<float> phase_, age_, weight_, sent_;
-  std::vector<float> q_, dq_, tau_, quat_, gyro_, cq_, cdq_, ckp_, ckd_, ctau_;
+  std::vector<float> q_, dq_, tau_, quat_, gyro_, cq_, cdq_, ckp_, ckd_, ctau_, rq_, rdq_, rpos_, rrot_;
 };
 
-// A recording read back (for replay): the commands in order, at the writer's rate.
+// A recording read back: every period's command and measured q at the writer's rate, and for a
+// replay the references it streamed, at the control rate (one frame per control tick: the rows
+// where ref_tick changes).
 struct Recording {
   std::vector<std::string> joint_names;
   std::vector<double> time_s;
   std::vector<int> phase;
   std::vector<robot::MotorCommand> commands;
   std::vector<Eigen::VectorXd> state_q;
+  control::ReferenceMotion references;  // 50 Hz, the stream phase only
 };
-Recording read_recording(const std::filesystem::path& path);  // sh::Error "<file>: <problem>"
+// sh::Error "<file>: <problem>"; the model's joint names must match the recording's, in order.
+Recording read_recording(const std::filesystem::path& path);
 
 }  // namespace sh::deploy
