@@ -248,6 +248,8 @@ TEST(DeployOverBridge, ArmModeDrivesWaistAndArmsWhileTheMotionServiceBalances) {
   EXPECT_GT(b["arm_sdk_received"].get<long>(), 3000);
   EXPECT_EQ(b["fell"], false) << r.bridge_log;
   const nlohmann::json& tr = r.deploy["metrics"]["tracking_error_rad"];
+  std::printf("arm mode tracking RMS: arms %.4f rad, waist %.4f rad\n", tr["arms"]["rms"].get<double>(),
+              tr["waist"]["rms"].get<double>());
   EXPECT_LT(tr["arms"]["rms"].get<double>(), 0.08) << tr.dump();
   EXPECT_LT(tr["waist"]["rms"].get<double>(), 0.10) << tr.dump();
   // The end lets go over 2 s: the weight falls from 1 to 0.
@@ -360,6 +362,8 @@ struct FaultCase {
   std::vector<std::string> bridge_args;
   const char* fault;
 };
+
+void PrintTo(const FaultCase& c, std::ostream* os) { *os << c.name; }
 
 class BridgeFault : public ::testing::TestWithParam<FaultCase> {};
 

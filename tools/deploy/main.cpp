@@ -33,6 +33,7 @@
 #include "sh/deploy/deploy.h"
 #include "sh/deploy/record.h"
 #include "sh/live/response.h"
+#include "sh/motion/clip.h"
 #include "sh/retarget/config.h"
 #include "sh/robot/load.h"
 
@@ -106,7 +107,9 @@ int run(const Options& o) {
   if (!o.text.empty() || !o.audio.empty()) {
     generator = std::make_unique<sh::generate::Generator>(sh::generate::Generator::load(o.model, "cpu", o.precision));
     generator->check(go);
-    speech = o.text.empty() ? sh::live::load_speech(o.audio) : sh::live::speak(o.text, o.emotion, o.voice);
+    if (!o.text.empty() && sh::motion::emotion_from_name(o.emotion) < 0)
+      throw sh::Error("--emotion", "speech needs one of the BEAT2 emotions, not '" + o.emotion + "'");
+    if (!o.audio.empty()) speech = sh::live::load_speech(o.audio);  // text is spoken on the producer thread
   }
   sh::deploy::Recording replay;
   if (!o.replay.empty()) replay = sh::deploy::read_recording(o.replay);
@@ -147,6 +150,7 @@ int run(const Options& o) {
     producer = std::thread([&] {
       const sh::live::ResponsePipeline pipeline(*generator, robot, sh::body::standin_body(), sh::retarget::load_config());
       try {
+        if (!o.text.empty()) speech = sh::live::speak(o.text, o.emotion, o.voice);
         live_timing = pipeline.run(speech, go, [&](const sh::control::ReferenceMotion& chunk) { feed.push(chunk); });
       } catch (const std::exception& e) {
         std::fprintf(stderr, "%s: live generation failed: %s\n", kTool, e.what());

@@ -121,6 +121,7 @@ nlohmann::json DeployResult::to_json() const {
   j["queue_depth_max_s"] = queue_depth_max_s;
   j["streamed_s"] = streamed_s;
   j["realtime_scheduling"] = realtime_scheduling;
+  j["control_realtime"] = control_realtime;
   j["first_reference_s"] = first_reference_s;
   for (const auto& [name, e] : tracking)
     j["tracking_error_rad"][name] = {{"rms", e.rms}, {"max", e.max}, {"samples", e.samples}};
@@ -378,6 +379,9 @@ struct Deployment::Impl {
   // window is the ramp's poses (so a standing robot keeps its balance through the whole-body
   // controller), then the ReferenceQueue's.
   void control_loop() {
+    // Below the writer, above everything else: a starved controller trips the command watchdog
+    // (seen under a parallel test run at normal priority: one command 62 ms late).
+    r.control_realtime = make_realtime(o.writer_priority > 10 ? o.writer_priority - 10 : o.writer_priority, -1);
     const long period_ns = std::lround(1e9 / o.control_hz);
     control::ReferenceQueue queue(gains.default_q, o.queue);
     control::ReferenceQueue standing(gains.default_q, o.queue);  // the idle window, reshaped by the ramp

@@ -10,7 +10,7 @@
 // picks the phase's command (the control thread's latest while streaming), guards it into the
 // limits, packs it with its CRC and writes rt/lowcmd, and records the state and the command. A
 // fault seen in a period is answered by damping in that same period. The control thread
-// (normal priority) ticks the ReferenceQueue and the controller at 50 Hz while streaming and
+// (SCHED_FIFO below the writer where permitted) ticks the ReferenceQueue and the controller at 50 Hz while streaming and
 // hands the command over through a latest-value buffer; its reference and command checks run on
 // the same monitor under a lock.
 //
@@ -63,7 +63,8 @@ struct DeployOptions {
   double tail_s = 1.5;                // standing after the last reference before stopping
   double max_run_s = 0;               // stop after this long streaming (0: when references end)
   double writer_hz = 500.0, control_hz = 50.0;
-  int writer_priority = 80;           // SCHED_FIFO priority of the writer (when permitted)
+  int writer_priority = 80;           // SCHED_FIFO priority of the writer (when permitted); the
+                                      // control thread runs at 10 below (0: both normal)
   int writer_cpu = -1;                // pin the writer to this CPU (-1: no pinning)
   control::SafetyOptions safety = control::hardware_safety();
   int max_crc_failures = 5;           // corrupt states in a row that trip corrupt_state (10 ms)
@@ -94,7 +95,8 @@ struct DeployResult {
   PeriodStats control_compute;       // the controller's time per tick
   double queue_depth_max_s = 0;
   double streamed_s = 0;
-  bool realtime_scheduling = false;  // SCHED_FIFO granted
+  bool realtime_scheduling = false;  // SCHED_FIFO granted to the writer
+  bool control_realtime = false;     // and to the control thread (10 below the writer)
   std::map<std::string, control::GroupError> tracking;
   Eigen::VectorXd joint_rms;
   double first_reference_s = -1;     // when the first reference frame reached the queue
