@@ -69,7 +69,8 @@ void BM_WriterPeriodWhileGenerating(benchmark::State& st) {
   const control::JointGains gains = control::g1_gains(model);
   for (auto _ : st) {
     deploy::BridgeOptions bo;
-    bo.dds = {205, "lo"};
+    bo.dds.domain = 205;
+    bo.dds.iface = "lo";
     bo.lockstep = true;
     deploy::SimBridge bridge(bo);
     std::atomic<bool> stop_bridge{false};

@@ -35,7 +35,7 @@ LowStateMsg state_with_tick(uint32_t tick) {
 }
 
 TEST(Dds, LatestReaderKeepsTheNewestValidSampleWithItsReceiveTime) {
-  Participant p({201, "lo"});
+  Participant p({201, "lo", 60});  // Cyclone's threads SCHED_FIFO where permitted
   Writer<LowStateMsg> w(p, &unitree_hg_msg_dds__LowState__desc, "rt/lowstate");
   LatestReader<LowStateMsg> r(p, &unitree_hg_msg_dds__LowState__desc, "rt/lowstate",
                               [](const LowStateMsg& m) { return crc_ok(m); });

@@ -361,6 +361,7 @@ struct FaultCase {
   const char* name;
   std::vector<std::string> bridge_args;
   const char* fault;
+  int domain;  // each its own: ctest runs them side by side
 };
 
 void PrintTo(const FaultCase& c, std::ostream* os) { *os << c.name; }
@@ -373,7 +374,7 @@ TEST_P(BridgeFault, DampingStartsInThePeriodTheFaultIsSeen) {
   const robot::RobotModel& model = robot::g1_model();
   const control::JointGains gains = control::g1_gains(model);
   control::testing::write_reference(dir / "arms.npz", control::testing::arm_motion(gains, 10.0), model);
-  const int domain = 160 + static_cast<int>(std::hash<std::string>{}(c.name) % 40);
+  const int domain = c.domain;
   const PairRun r = deploy_against_bridge(dir, domain, {"--refs", (dir / "arms.npz").string(), "--ramp", "1"}, c.bridge_args, 60);
   EXPECT_EQ(r.deploy_code, 3) << r.deploy_log;
   const nlohmann::json& m = r.deploy["metrics"];
@@ -395,9 +396,10 @@ TEST_P(BridgeFault, DampingStartsInThePeriodTheFaultIsSeen) {
 
 INSTANTIATE_TEST_SUITE_P(
     Faults, BridgeFault,
-    ::testing::Values(FaultCase{"stop_publishing", {"--stop-at", "2.5"}, "stale_state"},
-                      FaultCase{"corrupt_crc", {"--corrupt-crc-at", "2.5"}, "corrupt_state"},
-                      FaultCase{"nan_state", {"--nan-at", "2.5"}, "nonfinite_state"}),
+    ::testing::Values(FaultCase{"stop_publishing", {"--stop-at", "2.5"}, "stale_state", 160},
+                      FaultCase{"corrupt_crc", {"--corrupt-crc-at", "2.5"}, "corrupt_state", 161},
+                      FaultCase{"nan_state", {"--nan-at", "2.5"}, "nonfinite_state", 162},
+                      FaultCase{"remote_estop", {"--select-at", "2.5"}, "estop", 163}),
     [](const ::testing::TestParamInfo<FaultCase>& i) { return std::string(i.param.name); });
 
 }  // namespace

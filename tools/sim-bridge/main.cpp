@@ -5,6 +5,7 @@
 //   socialhumanoid sim-bridge [--domain 1] [--iface lo] [--lockstep] [--physics realistic|ideal]
 //                             [--motion-service ai|""] [--duration S] [--idle-exit S]
 //                             [--drop P] [--delay S] [--corrupt-crc-at T] [--nan-at T] [--stop-at T]
+//                             [--select-at T]
 //                             [--report r.json]
 //
 // Runs until SIGINT / SIGTERM, --duration of simulated time, or --idle-exit seconds without a
@@ -36,7 +37,7 @@ struct Options {
   std::string iface = "lo", physics = "realistic", motion_service = "ai", report, model = "g1";
   bool lockstep = false, no_crc_check = false;
   double duration = 0, idle_exit = 0, latency = 0.002;
-  double drop = 0, delay = 0, corrupt_crc_at = -1, nan_at = -1, stop_at = -1;
+  double drop = 0, delay = 0, corrupt_crc_at = -1, nan_at = -1, stop_at = -1, select_at = -1;
   unsigned seed = 1;
   int mode_machine = 5;
 };
@@ -51,7 +52,8 @@ int run(const Options& o) {
     throw sh::Error(o.report, "the report's folder does not exist");
   if (o.model != "g1" && !fs::is_regular_file(o.model)) throw sh::Error(o.model, "no such MJCF file");
   sh::deploy::BridgeOptions b;
-  b.dds = {o.domain, o.iface};
+  b.dds.domain = o.domain;
+  b.dds.iface = o.iface;
   b.sim = o.physics == "realistic" ? sh::sim::SimOptions::realistic(o.latency, o.seed) : sh::sim::SimOptions{};
   b.sim.model = o.model;
   b.lockstep = o.lockstep;
@@ -59,7 +61,7 @@ int run(const Options& o) {
   b.check_crc = !o.no_crc_check;
   b.duration_s = o.duration;
   b.idle_exit_s = o.idle_exit;
-  b.faults = {o.drop, o.delay, o.corrupt_crc_at, o.nan_at, o.stop_at};
+  b.faults = {o.drop, o.delay, o.corrupt_crc_at, o.nan_at, o.stop_at, o.select_at};
   b.seed = o.seed;
   b.mode_machine = o.mode_machine;
   sh::deploy::SimBridge bridge(b);
@@ -78,7 +80,7 @@ int run(const Options& o) {
     sh::Report report("sim-bridge");
     report.config() = {{"domain", o.domain}, {"iface", o.iface}, {"physics", o.physics}, {"lockstep", o.lockstep},
                        {"motion_service", o.motion_service}, {"drop", o.drop}, {"delay_s", o.delay},
-                       {"corrupt_crc_at_s", o.corrupt_crc_at}, {"nan_at_s", o.nan_at}, {"stop_at_s", o.stop_at},
+                       {"corrupt_crc_at_s", o.corrupt_crc_at}, {"nan_at_s", o.nan_at}, {"stop_at_s", o.stop_at}, {"select_at_s", o.select_at},
                        {"seed", o.seed}, {"model", o.model},
                        {"mode_machine", o.mode_machine}};
     report.metrics() = r.to_json();
@@ -113,6 +115,7 @@ int main(int argc, char** argv) {
   app.add_option("--corrupt-crc-at", o.corrupt_crc_at, "fault: wrong CRC from this simulated time on [s]");
   app.add_option("--nan-at", o.nan_at, "fault: a NaN joint position from this simulated time on [s]");
   app.add_option("--stop-at", o.stop_at, "fault: no states from this simulated time on [s]");
+  app.add_option("--select-at", o.select_at, "the remote's select button (the e-stop) held from this simulated time on [s]");
   app.add_option("--seed", o.seed, "seed of the noise and the drops")->capture_default_str();
   app.add_option("--report", o.report, "JSON report");
   try {

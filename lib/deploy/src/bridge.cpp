@@ -31,7 +31,8 @@ nlohmann::json BridgeResult::to_json() const {
           {"fall_time_s", fall_time_s},       {"min_base_height_m", min_base_height_m},
           {"max_tilt_rad", max_tilt_rad},     {"root_drift_max_m", root_drift_max_m},
           {"controlled_s", controlled_s},     {"damped_s", damped_s},
-          {"motion_service", motion_service}, {"exit_reason", exit_reason}};
+          {"motion_service", motion_service}, {"exit_reason", exit_reason},
+          {"realtime", realtime}};
 }
 
 struct SimBridge::Impl {
@@ -146,8 +147,10 @@ struct SimBridge::Impl {
     s.mode_machine = static_cast<uint8_t>(o.mode_machine);
     s.tick = static_cast<uint32_t>(std::lround(t * 1000.0));
     if (f.nan_at_s >= 0 && t >= f.nan_at_s) s.q[0] = std::numeric_limits<double>::quiet_NaN();
+    LowStateExtras extras;
+    if (f.select_at_s >= 0 && t >= f.select_at_s) set_remote_buttons(kSelect, extras.wireless_remote);
     LowStateMsg msg;
-    pack_low_state(s, LowStateExtras{}, &msg);
+    pack_low_state(s, extras, &msg);
     if (f.corrupt_crc_at_s >= 0 && t >= f.corrupt_crc_at_s) msg.crc ^= 0x5A5A5A5Au;
     if (f.drop_rate > 0 && std::uniform_real_distribution<double>(0, 1)(rng) < f.drop_rate) return;
     if (f.delay_s > 0) {
@@ -177,6 +180,8 @@ struct SimBridge::Impl {
 
   BridgeResult run(const std::atomic<bool>* stop) {
     BridgeResult r;
+    // The simulated robot's own loop: real-time where permitted, as the robot's is.
+    r.realtime = set_realtime(o.realtime_priority);
     sim.reset(gains.default_q);
     stand.reset();
     const Eigen::Vector3d start = sim.truth().base_pos;

@@ -1,7 +1,11 @@
 // CycloneDDS participant, writers and readers (dds.h).
 #include "sh/deploy/dds.h"
 
+#include <pthread.h>
+#include <sched.h>
+
 #include <cctype>
+#include <thread>
 #include <stdexcept>
 
 namespace sh::deploy {
@@ -16,7 +20,25 @@ void on_data_available(dds_entity_t, void* arg) { static_cast<RawReader*>(arg)->
 
 }  // namespace
 
-std::string cyclone_config(const DdsOptions& o) {
+bool set_realtime(int priority, int cpu) {
+  if (cpu >= 0) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    CPU_SET(cpu, &set);
+    pthread_setaffinity_np(pthread_self(), sizeof set, &set);
+  }
+  sched_param sp{};
+  sp.sched_priority = priority;
+  return priority > 0 && pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0;
+}
+
+bool realtime_permitted(int priority) {
+  bool ok = false;
+  std::thread([&] { ok = set_realtime(priority); }).join();
+  return ok;
+}
+
+std::string cyclone_config(const DdsOptions& o, bool realtime) {
   std::string xml = "<CycloneDDS><Domain id=\"any\"><General>";
   if (!o.iface.empty()) xml += "<Interfaces><NetworkInterface name=\"" + o.iface + "\"/></Interfaces>";
   xml += "</General>";
@@ -24,6 +46,14 @@ std::string cyclone_config(const DdsOptions& o) {
     // No multicast on loopback: unicast discovery of the participants on this host.
     xml += "<Discovery><ParticipantIndex>auto</ParticipantIndex><MaxAutoParticipantIndex>60</MaxAutoParticipantIndex>"
            "<Peers><Peer address=\"127.0.0.1\"/></Peers></Discovery>";
+  }
+  if (realtime) {
+    // One receive thread ("recv"; Cyclone rejects settings for its per-socket recvUC / recvMC).
+    xml += "<Internal><MultipleReceiveThreads>false</MultipleReceiveThreads></Internal><Threads>";
+    for (const char* name : {"recv", "dq.user", "dq.builtins", "tev"})
+      xml += std::string("<Thread name=\"") + name + "\"><Scheduling><Class>realtime</Class><Priority>" +
+             std::to_string(o.realtime_priority) + "</Priority></Scheduling></Thread>";
+    xml += "</Threads>";
   }
   xml += "<SharedMemory><Enable>false</Enable></SharedMemory></Domain></CycloneDDS>";
   return xml;
@@ -34,7 +64,7 @@ Participant::Participant(const DdsOptions& o) : options_(o) {
   for (char c : o.iface)
     if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '.' || c == '_' || c == '-' || c == ':'))
       throw std::runtime_error("DDS: '" + o.iface + "' is not a network interface name");
-  const std::string xml = cyclone_config(o);
+  const std::string xml = cyclone_config(o, o.realtime_priority > 0 && realtime_permitted(o.realtime_priority));
   domain_ = dds_create_domain(static_cast<dds_domainid_t>(o.domain), xml.c_str());
   // Another Participant of this process on the same domain shares it (Cyclone keeps one).
   if (domain_ < 0 && domain_ != DDS_RETCODE_PRECONDITION_NOT_MET)

@@ -64,19 +64,6 @@ void add_ns(timespec* t, long ns) {
   }
 }
 
-// SCHED_FIFO for the calling thread, and its CPU; false when not permitted (no CAP_SYS_NICE).
-bool make_realtime(int priority, int cpu) {
-  if (cpu >= 0) {
-    cpu_set_t set;
-    CPU_ZERO(&set);
-    CPU_SET(cpu, &set);
-    pthread_setaffinity_np(pthread_self(), sizeof set, &set);
-  }
-  sched_param sp{};
-  sp.sched_priority = priority;
-  return priority > 0 && pthread_setschedparam(pthread_self(), SCHED_FIFO, &sp) == 0;
-}
-
 // SIGINT / SIGTERM seen (stop_on_signals); the writer turns it into a stop request.
 std::atomic<int> g_signals{0};
 void on_signal(int) {
@@ -159,6 +146,8 @@ struct Deployment::Impl {
   std::atomic<double> status_queue_s{0};
   std::atomic<bool> status_damping{false};
   std::atomic<double> status_t0{0};
+  std::atomic<double> status_period_max_ms{0};  // the writer's longest period since the last line
+  std::atomic<double> status_age_ms{0};         // the age of the state the last command used
 
   double t0 = 0;           // writer start (host clock)
   std::atomic<double> ramp_t0{0};  // ramp start (host clock)
@@ -215,7 +204,7 @@ struct Deployment::Impl {
   }
 
   void writer_loop(LatestReader<LowStateMsg>& reader, Writer<LowCmdMsg>* writer, robot::LowState state) {
-    r.realtime_scheduling = make_realtime(o.writer_priority, o.writer_cpu);
+    r.realtime_scheduling = set_realtime(o.writer_priority, o.writer_cpu);
     const long period_ns = std::lround(1e9 / o.writer_hz);
     timespec next{};
     clock_gettime(CLOCK_MONOTONIC, &next);
@@ -240,7 +229,10 @@ struct Deployment::Impl {
       add_ns(&next, period_ns);
       clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
       const double now = host_now();
-      if (prev_wake >= 0) period_ms.push_back(1e3 * (now - prev_wake));
+      if (prev_wake >= 0) {
+        period_ms.push_back(1e3 * (now - prev_wake));
+        if (period_ms.back() > status_period_max_ms) status_period_max_ms = period_ms.back();
+      }
       prev_wake = now;
       ++r.periods;
       double recv = 0;
@@ -350,6 +342,7 @@ struct Deployment::Impl {
         r.guard_clamps += monitor.guard(&cmd);
       }
       age_ms.push_back(1e3 * (now - state.received));
+      status_age_ms = age_ms.back();
       if (arm) {
         pack_low_cmd(cmd, 0, machine, &wire, &arm_on);
         wire.motor_cmd[kArmSdkWeightSlot].q = static_cast<float>(std::clamp(weight, 0.0, 1.0));
@@ -381,7 +374,7 @@ struct Deployment::Impl {
   void control_loop() {
     // Below the writer, above everything else: a starved controller trips the command watchdog
     // (seen under a parallel test run at normal priority: one command 62 ms late).
-    r.control_realtime = make_realtime(o.writer_priority > 10 ? o.writer_priority - 10 : o.writer_priority, -1);
+    r.control_realtime = set_realtime(o.writer_priority > 10 ? o.writer_priority - 10 : o.writer_priority, -1);
     const long period_ns = std::lround(1e9 / o.control_hz);
     control::ReferenceQueue queue(gains.default_q, o.queue);
     control::ReferenceQueue standing(gains.default_q, o.queue);  // the idle window, reshaped by the ramp
@@ -463,7 +456,9 @@ struct Deployment::Impl {
   }
 
   DeployResult run() {
-    Participant participant(o.dds);
+    DdsOptions dds = o.dds;
+    if (dds.realtime_priority == 0 && o.writer_priority > 5) dds.realtime_priority = o.writer_priority - 5;
+    Participant participant(dds);
     LatestReader<LowStateMsg> reader(participant, &unitree_hg_msg_dds__LowState__desc, "rt/lowstate",
                                      [](const LowStateMsg& m) { return crc_ok(m); });
     std::unique_ptr<Writer<LowCmdMsg>> writer;
@@ -495,10 +490,12 @@ struct Deployment::Impl {
         while (!status_stop) {
           std::this_thread::sleep_for(std::chrono::seconds(1));
           if (status_stop) break;
-          std::fprintf(stderr, "[deploy] %s t=%.1fs states %ld crc-bad %ld cmds %ld queue %.1fs pending %.1fs %s\n",
+          std::fprintf(stderr,
+                       "[deploy] %s t=%.1fs states %ld crc-bad %ld cmds %ld period-max %.2fms age %.1fms queue %.1fs "
+                       "pending %.1fs %s\n",
                        phase_name(phase), host_now() - status_t0.load(), reader.count(), reader.rejected(),
-                       status_written.load(), status_queue_s.load(), feed.pending_s(),
-                       status_damping ? "DAMPING" : "ok");
+                       status_written.load(), status_period_max_ms.exchange(0.0), status_age_ms.load(),
+                       status_queue_s.load(), feed.pending_s(), status_damping ? "DAMPING" : "ok");
         }
       });
     }

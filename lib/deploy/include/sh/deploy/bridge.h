@@ -14,7 +14,8 @@
 // Pacing: real time (one PD period per period of the wall clock) or lockstep (one period per
 // received command, for tests: the simulation then runs exactly as fast as the deploy writes;
 // with no command yet the state is republished every period). Faults for the tests: dropped or
-// delayed states, a corrupt CRC, a NaN joint, or no more states from a given simulated time.
+// delayed states, a corrupt CRC, a NaN joint, no more states from a given simulated time, or the
+// remote's select button (the operator's e-stop) pressed.
 #pragma once
 
 #include <atomic>
@@ -34,10 +35,12 @@ struct BridgeFaults {
   double corrupt_crc_at_s = -1;  // from this simulated time on, states carry a wrong CRC
   double nan_at_s = -1;          // from this simulated time on, joint 0's q is NaN (valid CRC)
   double stop_at_s = -1;         // from this simulated time on, nothing is published
+  double select_at_s = -1;       // from this simulated time on, the remote's select is held (the e-stop)
 };
 
 struct BridgeOptions {
-  DdsOptions dds{1, "lo"};       // unitree_mujoco's defaults
+  DdsOptions dds{1, "lo", 80};   // unitree_mujoco's defaults; DDS threads SCHED_FIFO 80 where permitted
+  int realtime_priority = 85;    // the physics and publishing loop (0: normal scheduling)
   sim::SimOptions sim = sim::SimOptions::realistic();
   bool lockstep = false;
   std::string motion_service = "ai";  // active at start; "" = released (the robot in debug mode)
@@ -62,6 +65,7 @@ struct BridgeResult {
   double controlled_s = 0, damped_s = 0;  // simulated time under control / with all kp zero
   std::string motion_service;    // at the end
   std::string exit_reason;
+  bool realtime = false;         // the loop got SCHED_FIFO
   nlohmann::json to_json() const;
 };
 

@@ -27,15 +27,26 @@ namespace sh::deploy {
 struct DdsOptions {
   int domain = 0;     // 0: the robot; 0..230
   std::string iface;  // network interface name ("eth0", "lo"); empty: Cyclone's choice
+  // SCHED_FIFO priority of Cyclone's receive and delivery threads (0: the default scheduling).
+  // Applied only where this process may use it (set_realtime's test); a starved receive thread
+  // makes fresh states look stale.
+  int realtime_priority = 0;
 };
+
+// SCHED_FIFO at `priority` for the calling thread, pinned to `cpu` (-1: not pinned); false when
+// not permitted (no CAP_SYS_NICE or RLIMIT_RTPRIO too low) or priority <= 0.
+bool set_realtime(int priority, int cpu = -1);
+// Whether a thread of this process may run SCHED_FIFO at `priority` (tried on a short thread).
+bool realtime_permitted(int priority);
 
 // The host clock every receive time and age is measured on [s] (steady, monotonic).
 inline double host_now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-// Cyclone's XML for these options (what CYCLONEDDS_URI would hold).
-std::string cyclone_config(const DdsOptions& options);
+// Cyclone's XML for these options (what CYCLONEDDS_URI would hold); the thread scheduling is in it
+// only when `realtime` is true.
+std::string cyclone_config(const DdsOptions& options, bool realtime = false);
 
 class Participant {
  public:

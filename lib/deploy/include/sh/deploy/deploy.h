@@ -2,17 +2,20 @@
 //
 //   wait for LowState (and a known mode_machine) -> release Unitree's motion service (full
 //   mode) -> damping until the operator starts -> ramp_s linear ramp from the measured pose to
-//   the default pose with the controller's gains -> hold until the operator says go -> stream
+//   the default pose, through the controller -> hold until the operator says go -> stream
 //   references -> damping (kp 0, kd 8) for damping_hold_s on stop, fault, SIGINT or e-stop -> exit
 //
 // The writer thread (SCHED_FIFO where permitted, absolute-time sleeps) owns the wire: every
 // period it takes the newest LowState, runs the safety monitor's state and command-age checks,
-// picks the phase's command (the control thread's latest while streaming), guards it into the
-// limits, packs it with its CRC and writes rt/lowcmd, and records the state and the command. A
-// fault seen in a period is answered by damping in that same period. The control thread
-// (SCHED_FIFO below the writer where permitted) ticks the ReferenceQueue and the controller at 50 Hz while streaming and
-// hands the command over through a latest-value buffer; its reference and command checks run on
-// the same monitor under a lock.
+// picks the phase's command (the control thread's latest from the ramp on), guards it into the
+// limits, packs it with its CRC and writes rt/lowcmd, and records the state, the command and the
+// reference it tracks. A fault seen in a period is answered by damping in that same period.
+// The control thread (SCHED_FIFO below the writer where permitted) ticks the controller at 50 Hz
+// from the ramp on: on the ramp's poses (a standing robot keeps its balance through the
+// whole-body controller; the vendor's plain PD ramp let the simulated G1 fall), then on the
+// ReferenceQueue's window. It hands each command over through a latest-value buffer; its
+// reference and command checks run on the same monitor under a lock, and a command that fails
+// them is not handed over.
 //
 // Arm mode drives the waist and arms on rt/arm_sdk while Unitree's own controller balances: no
 // release, legs disabled in the message, the blend weight (slot 29's q) ramped 0 -> 1 over ramp_s
