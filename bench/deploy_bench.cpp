@@ -6,7 +6,8 @@
 //    response is generated and retargeted beside it again and again for the whole time (each
 //    one streamed after the last): goal p99 within 0.2 ms of 2 ms. speech_to_streamed_ms: from
 //    the first response's speech being ready to its first frame in the controller's reference
-//    queue. The writer asks for SCHED_FIFO; the counter realtime says whether it got it (root or
+//    queue, after the producer thread's warm-up (as the deploy tool does it); first_chunk_ms is
+//    the pipeline's part of it. The writer asks for SCHED_FIFO; the counter realtime says whether it got it (root or
 //    CAP_SYS_NICE).
 #include <benchmark/benchmark.h>
 
@@ -87,17 +88,19 @@ void BM_WriterPeriodWhileGenerating(benchmark::State& st) {
     d.max_run_s = 10.0;
     deploy::Deployment deployment(model, tsid, gains, feed, d);
     std::atomic<bool> done{false};
-    double speech_ready = -1;
+    double speech_ready = -1, first_chunk_ms = -1;
     int responses = 0;
     std::thread producer([&] {
       const live::ResponsePipeline pipeline(s.generator, model, body::standin_body(), retarget::load_config());
       generate::GenerateOptions go;
       go.emotion = "happiness";
+      pipeline.warm_up(go);  // as the deploy tool does while it finds and ramps the robot
       while (deployment.phase() != deploy::Phase::kStream && !done) std::this_thread::sleep_for(std::chrono::milliseconds(5));
       speech_ready = deploy::host_now();
       while (!done) {  // generation beside the writer for the whole run
         go.seed = static_cast<uint64_t>(responses++);
-        pipeline.run(s.speech, go, [&](const control::ReferenceMotion& c) { feed.push(c); });
+        const live::ResponseTiming t = pipeline.run(s.speech, go, [&](const control::ReferenceMotion& c) { feed.push(c); });
+        if (responses == 1) first_chunk_ms = 1e3 * t.first_chunk_s;
         feed.end_utterance();
       }
       feed.close();
@@ -117,9 +120,10 @@ void BM_WriterPeriodWhileGenerating(benchmark::State& st) {
     st.counters["streamed_s"] = r.streamed_s;
     st.counters["speech_to_streamed_ms"] = 1e3 * (feed.first_fed_host_s() - speech_ready);
     st.counters["responses_generated"] = responses;
+    st.counters["first_chunk_ms"] = first_chunk_ms;  // of those, the pipeline's own part
   }
 }
-BENCHMARK(BM_WriterPeriodWhileGenerating)->ArgName("fifo_priority")->Arg(80)->Arg(0)->Unit(benchmark::kSecond)->Iterations(1);
+BENCHMARK(BM_WriterPeriodWhileGenerating)->ArgName("fifo_priority")->Arg(0)->Arg(80)->Unit(benchmark::kSecond)->Iterations(1);
 
 }  // namespace
 

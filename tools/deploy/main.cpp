@@ -150,6 +150,7 @@ int run(const Options& o) {
     producer = std::thread([&] {
       const sh::live::ResponsePipeline pipeline(*generator, robot, sh::body::standin_body(), sh::retarget::load_config());
       try {
+        pipeline.warm_up(go);  // while the robot is found and ramped: the first response is then not cold
         if (!o.text.empty()) speech = sh::live::speak(o.text, o.emotion, o.voice);
         live_timing = pipeline.run(speech, go, [&](const sh::control::ReferenceMotion& chunk) { feed.push(chunk); });
       } catch (const std::exception& e) {

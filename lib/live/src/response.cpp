@@ -68,6 +68,13 @@ ResponsePipeline::ResponsePipeline(const generate::Generator& generator, const r
                                    const body::BodyModel& body, const retarget::RetargetConfig& config)
     : generator_(generator), robot_(robot), body_(body), config_(config) {}
 
+void ResponsePipeline::warm_up(const generate::GenerateOptions& options, double seconds) const {
+  Utterance silence;
+  silence.audio_16k.assign(static_cast<size_t>(std::max(0.0, seconds) * 16000), 0.0f);
+  silence.duration_s = seconds;
+  run(silence, options, [](const control::ReferenceMotion&) {});
+}
+
 ResponseTiming ResponsePipeline::run(const Utterance& speech, const generate::GenerateOptions& options,
                                      const std::function<void(const control::ReferenceMotion&)>& sink,
                                      double audio_chunk_s) const {

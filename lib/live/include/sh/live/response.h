@@ -44,6 +44,12 @@ class ResponsePipeline {
   ResponsePipeline(const generate::Generator& generator, const robot::RobotModel& robot,
                    const body::BodyModel& body, const retarget::RetargetConfig& config);
 
+  // Runs `seconds` of silence through the pipeline on the calling thread and drops the output:
+  // the first response on a fresh thread otherwise pays its allocator arena, libtorch's and
+  // oneDNN's per-thread set-up (measured: up to 244 ms to the first chunk instead of 21-74 ms).
+  // Call it on the thread that will answer, before the speech is ready.
+  void warm_up(const generate::GenerateOptions& options, double seconds = 5.0) const;
+
   // One response, on the calling thread. sink(chunk): references at 50 Hz, in order.
   ResponseTiming run(const Utterance& speech, const generate::GenerateOptions& options,
                      const std::function<void(const control::ReferenceMotion&)>& sink,
