@@ -189,8 +189,7 @@ struct SimBridge::Impl {
     const double pd = sim.pd_period();
     const long period_ns = std::lround(pd * 1e9);
     const auto wall0 = std::chrono::steady_clock::now();
-    timespec next{};
-    clock_gettime(CLOCK_MONOTONIC, &next);
+    PeriodClock clock(pd);
     long seen = 0;
     double last_command = -1;
     long ignored_seen = 0;
@@ -207,9 +206,7 @@ struct SimBridge::Impl {
         steps = static_cast<int>(std::min<long>(now_arrivals - seen, 5));
         seen = now_arrivals;
       } else {
-        next.tv_nsec += period_ns;
-        while (next.tv_nsec >= 1000000000L) next.tv_nsec -= 1000000000L, ++next.tv_sec;
-        clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
+        clock.wait();
       }
       const double now = host_now();
       const long received = lowcmd.count() + arm_sdk.count();

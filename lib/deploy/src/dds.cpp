@@ -5,6 +5,7 @@
 #include <sched.h>
 
 #include <cctype>
+#include <cmath>
 #include <thread>
 #include <stdexcept>
 
@@ -19,6 +20,19 @@ namespace {
 void on_data_available(dds_entity_t, void* arg) { static_cast<RawReader*>(arg)->take_all(); }
 
 }  // namespace
+
+PeriodClock::PeriodClock(double period_s) : period_ns_(std::lround(period_s * 1e9)) {
+  clock_gettime(CLOCK_MONOTONIC, &next_);
+}
+
+void PeriodClock::wait() {
+  next_.tv_nsec += period_ns_;
+  while (next_.tv_nsec >= 1000000000L) {
+    next_.tv_nsec -= 1000000000L;
+    ++next_.tv_sec;
+  }
+  clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next_, nullptr);
+}
 
 bool set_realtime(int priority, int cpu) {
   if (cpu >= 0) {

@@ -56,14 +56,6 @@ nlohmann::json to_json(const PeriodStats& s) {
   return {{"p50_ms", s.p50_ms}, {"p99_ms", s.p99_ms}, {"max_ms", s.max_ms}, {"mean_ms", s.mean_ms}, {"samples", s.samples}};
 }
 
-void add_ns(timespec* t, long ns) {
-  t->tv_nsec += ns;
-  while (t->tv_nsec >= 1000000000L) {
-    t->tv_nsec -= 1000000000L;
-    ++t->tv_sec;
-  }
-}
-
 // SIGINT / SIGTERM seen (stop_on_signals); the writer turns it into a stop request.
 std::atomic<int> g_signals{0};
 void on_signal(int) {
@@ -205,9 +197,7 @@ struct Deployment::Impl {
 
   void writer_loop(LatestReader<LowStateMsg>& reader, Writer<LowCmdMsg>* writer, robot::LowState state) {
     r.realtime_scheduling = set_realtime(o.writer_priority, o.writer_cpu);
-    const long period_ns = std::lround(1e9 / o.writer_hz);
-    timespec next{};
-    clock_gettime(CLOCK_MONOTONIC, &next);
+    PeriodClock clock(1.0 / o.writer_hz);
     t0 = host_now();
     status_t0 = t0;
     ramp_q0 = state.q;
@@ -226,8 +216,7 @@ struct Deployment::Impl {
     LowCmdMsg wire;
     const uint8_t machine = state.mode_machine;
     while (phase != Phase::kDone) {
-      add_ns(&next, period_ns);
-      clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
+      clock.wait();
       const double now = host_now();
       if (prev_wake >= 0) {
         period_ms.push_back(1e3 * (now - prev_wake));
@@ -302,7 +291,7 @@ struct Deployment::Impl {
         case Phase::kRamp:
         case Phase::kHold: {
           // The controller's command once it has one (it balances), the plain PD ramp before.
-          const double a = std::clamp((now - ramp_t0.load()) / o.ramp_s, 0.0, 1.0);
+          const double a = ramp_fraction(now);
           {
             std::lock_guard<std::mutex> c(cmd_mutex);
             cmd = have_cmd ? latest_cmd : gains_command(ramp_pose(now));
@@ -362,9 +351,10 @@ struct Deployment::Impl {
     r.states_received = reader.count();
   }
 
-  // The ramp's pose at time t (the writer's ramp clock).
+  // How far the ramp is at time t, in [0, 1], and its pose then.
+  double ramp_fraction(double t) const { return std::clamp((t - ramp_t0.load()) / o.ramp_s, 0.0, 1.0); }
   Eigen::VectorXd ramp_pose(double t) const {
-    const double a = std::clamp((t - ramp_t0.load()) / o.ramp_s, 0.0, 1.0);
+    const double a = ramp_fraction(t);
     return (1 - a) * ramp_q0 + a * gains.default_q;
   }
 
@@ -375,16 +365,13 @@ struct Deployment::Impl {
     // Below the writer, above everything else: a starved controller trips the command watchdog
     // (seen under a parallel test run at normal priority: one command 62 ms late).
     r.control_realtime = set_realtime(o.writer_priority > 10 ? o.writer_priority - 10 : o.writer_priority, -1);
-    const long period_ns = std::lround(1e9 / o.control_hz);
+    PeriodClock clock(1.0 / o.control_hz);
     control::ReferenceQueue queue(gains.default_q, o.queue);
     control::ReferenceQueue standing(gains.default_q, o.queue);  // the idle window, reshaped by the ramp
     bool active = false;
     double finished_at = -1;
-    timespec next{};
-    clock_gettime(CLOCK_MONOTONIC, &next);
     while (phase != Phase::kDone) {
-      add_ns(&next, period_ns);
-      clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &next, nullptr);
+      clock.wait();
       const Phase ph = phase;
       if (ph == Phase::kStop) break;  // damping from here: nothing more to compute
       if (ph != Phase::kRamp && ph != Phase::kHold && ph != Phase::kStream) continue;

@@ -14,6 +14,7 @@
 #pragma once
 
 #include <dds/dds.h>
+#include <time.h>
 
 #include <atomic>
 #include <chrono>
@@ -31,6 +32,18 @@ struct DdsOptions {
   // Applied only where this process may use it (set_realtime's test); a starved receive thread
   // makes fresh states look stale.
   int realtime_priority = 0;
+};
+
+// A fixed-rate loop's clock: wait() sleeps to the next period's absolute time on CLOCK_MONOTONIC
+// (clock_nanosleep TIMER_ABSTIME), so a late wake-up does not shift the periods after it.
+class PeriodClock {
+ public:
+  explicit PeriodClock(double period_s);
+  void wait();
+
+ private:
+  timespec next_{};
+  long period_ns_;
 };
 
 // SCHED_FIFO at `priority` for the calling thread, pinned to `cpu` (-1: not pinned); false when
