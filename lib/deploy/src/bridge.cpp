@@ -192,7 +192,7 @@ struct SimBridge::Impl {
     PeriodClock clock(pd);
     long seen = 0;
     double last_command = -1;
-    long ignored_seen = 0;
+    long received_seen = 0, lowcmd_seen = 0;  // counts at the last period
     for (;;) {
       if (stop && stop->load()) {
         r.exit_reason = "stopped";
@@ -209,10 +209,11 @@ struct SimBridge::Impl {
         clock.wait();
       }
       const double now = host_now();
-      const long received = lowcmd.count() + arm_sdk.count();
-      if (received > ignored_seen) last_command = now;
-      if (service_active) r.commands_ignored += lowcmd.count() - std::min(lowcmd.count(), ignored_seen);
-      ignored_seen = received;
+      const long lowcmds = lowcmd.count(), received = lowcmds + arm_sdk.count();
+      if (received > received_seen) last_command = now;
+      if (service_active) r.commands_ignored += lowcmds - lowcmd_seen;  // rt/lowcmd is not obeyed then
+      received_seen = received;
+      lowcmd_seen = lowcmds;
       for (int k = 0; k < steps; ++k) {
         const robot::MotorCommand cmd = period_command(r.steps, &r);
         sim.step(cmd);
