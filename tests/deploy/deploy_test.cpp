@@ -101,6 +101,14 @@ std::string slurp(const fs::path& p) {
   return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
+// `seconds` of the tests' arm motion (test_refs.h) as dir/arms.npz.
+fs::path write_arm_motion(const fs::path& dir, double seconds) {
+  const robot::RobotModel& model = robot::g1_model();
+  control::testing::write_reference(dir / "arms.npz", control::testing::arm_motion(control::g1_gains(model), seconds),
+                                    model);
+  return dir / "arms.npz";
+}
+
 // The in-process closed loop on the realistic bench, as `socialhumanoid sim` runs it.
 control::RunResult in_process(const control::ReferenceMotion& refs) {
   sim::Simulator sim(sim::SimOptions::realistic());
@@ -214,10 +222,8 @@ TEST(DeployOverBridge, LiveTextResponseTracksAsInTheInProcessSimulation) {
 
 TEST(DeployOverBridge, OperatorStopDampsWithinOneWriterPeriodAndRecordsTheEnd) {
   const fs::path dir = sh::testing::temp_dir("deploy_sigint");
-  const robot::RobotModel& model = robot::g1_model();
-  const control::JointGains gains = control::g1_gains(model);
-  control::testing::write_reference(dir / "arms.npz", control::testing::arm_motion(gains, 20.0), model);
-  const PairRun r = deploy_against_bridge(dir, 151, {"--refs", (dir / "arms.npz").string(), "--ramp", "1"}, {}, 60, 4.0);
+  const fs::path arms = write_arm_motion(dir, 20.0);
+  const PairRun r = deploy_against_bridge(dir, 151, {"--refs", arms.string(), "--ramp", "1"}, {}, 60, 4.0);
   EXPECT_EQ(r.deploy_code, 3) << r.deploy_log;
   const nlohmann::json& m = r.deploy["metrics"];
   EXPECT_EQ(m["stop_reason"], "SIGINT");
@@ -236,10 +242,8 @@ TEST(DeployOverBridge, OperatorStopDampsWithinOneWriterPeriodAndRecordsTheEnd) {
 
 TEST(DeployOverBridge, ArmModeDrivesWaistAndArmsWhileTheMotionServiceBalances) {
   const fs::path dir = sh::testing::temp_dir("deploy_arm");
-  const robot::RobotModel& model = robot::g1_model();
-  const control::JointGains gains = control::g1_gains(model);
-  control::testing::write_reference(dir / "arms.npz", control::testing::arm_motion(gains, 6.0), model);
-  const PairRun r = deploy_against_bridge(dir, 153, {"--refs", (dir / "arms.npz").string(), "--mode", "arm", "--ramp", "1"},
+  const fs::path arms = write_arm_motion(dir, 6.0);
+  const PairRun r = deploy_against_bridge(dir, 153, {"--refs", arms.string(), "--mode", "arm", "--ramp", "1"},
                                           {}, 60);
   ASSERT_EQ(r.deploy_code, 0) << r.deploy_log;
   const nlohmann::json& b = r.bridge["metrics"];
@@ -265,13 +269,11 @@ TEST(DeployOverBridge, ArmModeDrivesWaistAndArmsWhileTheMotionServiceBalances) {
 
 TEST(DeployOverBridge, DryRunSendsNothing) {
   const fs::path dir = sh::testing::temp_dir("deploy_dry");
-  const robot::RobotModel& model = robot::g1_model();
-  const control::JointGains gains = control::g1_gains(model);
-  control::testing::write_reference(dir / "arms.npz", control::testing::arm_motion(gains, 2.0), model);
+  const fs::path arms = write_arm_motion(dir, 2.0);
   Process bridge("socialhumanoid-sim-bridge", {"--domain", "154", "--iface", "lo", "--duration", "12", "--report",
                                                (dir / "bridge.json").string()}, dir / "bridge.log");
   const auto d = sh::testing::run_tool("socialhumanoid-deploy", {"--domain", "154", "--iface", "lo", "--autostart", "--quiet",
-                                                                 "--dry-run", "--ramp", "1", "--refs", (dir / "arms.npz").string(),
+                                                                 "--dry-run", "--ramp", "1", "--refs", arms.string(),
                                                                  "--report", (dir / "deploy.json").string()});
   EXPECT_EQ(d.exit_code, 0) << d.err;
   EXPECT_EQ(bridge.wait(60), 0);
@@ -285,14 +287,12 @@ TEST(DeployOverBridge, DryRunSendsNothing) {
 
 TEST(DeployOverBridge, AnotherG1VariantIsRefusedBeforeAnyCommand) {
   const fs::path dir = sh::testing::temp_dir("deploy_variant");
-  const robot::RobotModel& model = robot::g1_model();
-  const control::JointGains gains = control::g1_gains(model);
-  control::testing::write_reference(dir / "arms.npz", control::testing::arm_motion(gains, 2.0), model);
+  const fs::path arms = write_arm_motion(dir, 2.0);
   Process bridge("socialhumanoid-sim-bridge", {"--domain", "155", "--iface", "lo", "--lockstep", "--mode-machine", "6",
                                                "--duration", "1", "--report", (dir / "bridge.json").string()},
                  dir / "bridge.log");
   const auto d = sh::testing::run_tool("socialhumanoid-deploy", {"--domain", "155", "--iface", "lo", "--autostart", "--quiet",
-                                                                 "--refs", (dir / "arms.npz").string(), "--record",
+                                                                 "--refs", arms.string(), "--record",
                                                                  (dir / "rec.npz").string()});
   EXPECT_EQ(d.exit_code, 1);
   EXPECT_NE(d.err.find("mode_machine 6"), std::string::npos) << d.err;
@@ -319,9 +319,8 @@ TEST(DeployTool, BadInputIsRefusedByName) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("sulky"), std::string::npos) << r.err;
   // No robot on the domain: a clear error after --wait-state, nothing written.
-  const robot::RobotModel& model = robot::g1_model();
-  control::testing::write_reference(dir / "arms.npz", control::testing::arm_motion(control::g1_gains(model), 1.0), model);
-  r = sh::testing::run_tool("socialhumanoid-deploy", {"--refs", (dir / "arms.npz").string(), "--domain", "156", "--iface", "lo",
+  const fs::path arms = write_arm_motion(dir, 1.0);
+  r = sh::testing::run_tool("socialhumanoid-deploy", {"--refs", arms.string(), "--domain", "156", "--iface", "lo",
                                                       "--wait-state", "0.5", "--record", (dir / "rec.npz").string()});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("no LowState on rt/lowstate (domain 156, interface lo)"), std::string::npos) << r.err;
@@ -330,10 +329,8 @@ TEST(DeployTool, BadInputIsRefusedByName) {
 
 TEST(DeployOverBridge, ARecordingReplaysTheReferencesItTracked) {
   const fs::path dir = sh::testing::temp_dir("deploy_replay");
-  const robot::RobotModel& model = robot::g1_model();
-  const control::JointGains gains = control::g1_gains(model);
-  control::testing::write_reference(dir / "arms.npz", control::testing::arm_motion(gains, 3.0), model);
-  const PairRun first = deploy_against_bridge(dir, 157, {"--refs", (dir / "arms.npz").string(), "--ramp", "1"}, {}, 60);
+  const fs::path arms = write_arm_motion(dir, 3.0);
+  const PairRun first = deploy_against_bridge(dir, 157, {"--refs", arms.string(), "--ramp", "1"}, {}, 60);
   ASSERT_EQ(first.deploy_code, 0) << first.deploy_log;
   const Recording rec = read_recording(dir / "rec.npz");
   long streamed = 0;  // writer periods (500 Hz) in the stream phase: one reference frame per 10
@@ -371,11 +368,9 @@ class BridgeFault : public ::testing::TestWithParam<FaultCase> {};
 TEST_P(BridgeFault, DampingStartsInThePeriodTheFaultIsSeen) {
   const FaultCase& c = GetParam();
   const fs::path dir = sh::testing::temp_dir(std::string("deploy_fault_") + c.name);
-  const robot::RobotModel& model = robot::g1_model();
-  const control::JointGains gains = control::g1_gains(model);
-  control::testing::write_reference(dir / "arms.npz", control::testing::arm_motion(gains, 10.0), model);
+  const fs::path arms = write_arm_motion(dir, 10.0);
   const int domain = c.domain;
-  const PairRun r = deploy_against_bridge(dir, domain, {"--refs", (dir / "arms.npz").string(), "--ramp", "1"}, c.bridge_args, 60);
+  const PairRun r = deploy_against_bridge(dir, domain, {"--refs", arms.string(), "--ramp", "1"}, c.bridge_args, 60);
   EXPECT_EQ(r.deploy_code, 3) << r.deploy_log;
   const nlohmann::json& m = r.deploy["metrics"];
   EXPECT_EQ(m["fault"], c.fault) << m.dump(1);
