@@ -187,8 +187,10 @@ int run(const Options& o) {
               tr.at("arms").rms, tr.at("waist").rms, tr.at("legs").rms, r.writer_period.p50_ms, r.writer_period.p99_ms,
               r.writer_period.max_ms, r.realtime_scheduling ? "on" : "not permitted", r.state_age.p99_ms,
               r.control_compute.p99_ms);
-  std::printf("states %ld (CRC failures %ld), commands written %ld; queue depth max %.2f s, jumps %ld%s\n",
-              r.states_received, r.crc_failures, r.commands_written, r.queue_depth_max_s, r.queue_jumps,
+  std::printf("states %ld (CRC failures %ld), commands written %ld (refused %ld, write max %.2f ms); queue depth max "
+              "%.2f s, jumps %ld%s\n",
+              r.states_received, r.crc_failures, r.commands_written, r.commands_refused, r.write_call.max_ms,
+              r.queue_depth_max_s, r.queue_jumps,
               generator ? (", speech to first reference " + std::to_string(live_timing.first_chunk_s * 1e3) + " ms").c_str() : "");
   if (!o.report.empty()) {
     sh::Report report("deploy");

@@ -90,6 +90,7 @@ nlohmann::json DeployResult::to_json() const {
   j["states_received"] = states_received;
   j["crc_failures"] = crc_failures;
   j["commands_written"] = commands_written;
+  j["commands_refused"] = commands_refused;
   j["writer_periods"] = periods;
   j["control_ticks"] = control_ticks;
   j["guard_clamps"] = guard_clamps;
@@ -97,6 +98,7 @@ nlohmann::json DeployResult::to_json() const {
   j["writer_period"] = sh::deploy::to_json(writer_period);
   j["state_age"] = sh::deploy::to_json(state_age);
   j["control_compute"] = sh::deploy::to_json(control_compute);
+  j["write_call"] = sh::deploy::to_json(write_call);
   j["queue_depth_max_s"] = queue_depth_max_s;
   j["streamed_s"] = streamed_s;
   j["realtime_scheduling"] = realtime_scheduling;
@@ -146,7 +148,7 @@ struct Deployment::Impl {
   Eigen::VectorXd ramp_q0;         // the measured pose the ramp starts from (set before it starts)
   double stream_t0 = 0;    // streaming start
   DeployResult r;
-  std::vector<double> period_ms, age_ms, compute_ms;
+  std::vector<double> period_ms, age_ms, compute_ms, write_ms;
   control::TrackingAccumulator tracking;
   Recorder recorder;
 
@@ -340,8 +342,13 @@ struct Deployment::Impl {
         pack_low_cmd(cmd, 0, machine, &wire);
       }
       last_weight = weight;
-      const bool sent = writer && writer->write(wire);
-      if (sent) ++r.commands_written;
+      bool sent = false;
+      if (writer) {
+        const double w0 = host_now();
+        sent = writer->write(wire);
+        write_ms.push_back(1e3 * (host_now() - w0));
+        ++(sent ? r.commands_written : r.commands_refused);
+      }
       status_written = r.commands_written;
       status_damping = monitor.damping();
       recorder.add(now - t0, now - state.received, command_phase, state, cmd, target, target_tick, arm ? weight : 1.0,
@@ -430,6 +437,7 @@ struct Deployment::Impl {
         last_cmd_time = now;
       }
       if (ph != Phase::kStream) continue;
+      recorder.add_stream_tick(r.control_ticks, now - t0, out.window[0]);
       r.streamed_s = t;
       r.queue_jumps = queue.jumps();
       if (feed.finished(queue)) {
@@ -494,6 +502,7 @@ struct Deployment::Impl {
     r.writer_period = summarize(period_ms);
     r.state_age = summarize(age_ms);
     r.control_compute = summarize(compute_ms);
+    r.write_call = summarize(write_ms);
     r.tracking = tracking.groups();
     r.joint_rms = tracking.joint_rms();
     r.completed = r.fault == control::Fault::kNone && r.stop_reason == "references done";

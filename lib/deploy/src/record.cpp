@@ -31,6 +31,19 @@ Recorder::Recorder(const robot::RobotModel& model, double reserve_s, double hz) 
   tick_.reserve(rows);
   for (auto* v : {&phase_, &age_, &weight_, &sent_}) v->reserve(rows);
   for (auto* v : {&q_, &dq_, &tau_, &cq_, &cdq_, &ckp_, &ckd_, &ctau_, &rq_, &rdq_}) v->reserve(rows * n_);
+  const size_t ticks = rows / 10 + 1;  // the control rate is a tenth of the writer's by default
+  stream_tick_.reserve(ticks);
+  stream_time_.reserve(ticks);
+  for (auto* v : {&sq_, &sdq_}) v->reserve(ticks * n_);
+}
+
+void Recorder::add_stream_tick(long tick, double t, const control::RefFrame& target) {
+  stream_tick_.push_back(static_cast<double>(tick));
+  stream_time_.push_back(t);
+  append(&sq_, target.q, n_);
+  append(&sdq_, target.dq, n_);
+  append(&spos_, target.root_pos, 3);
+  append(&srot_, target.root_rot, 4);
 }
 
 void Recorder::add(double t, double state_age, Phase phase, const robot::LowState& s, const robot::MotorCommand& c,
@@ -82,6 +95,13 @@ void Recorder::write(const std::filesystem::path& path) const {
   m["ref_dq"] = array(rdq_, T, n_);
   m["ref_root_pos"] = array(rpos_, T, 3);
   m["ref_root_rot"] = array(rrot_, T, 4);
+  const int64_t K = static_cast<int64_t>(stream_tick_.size());
+  m["stream_tick"] = io::make_array(stream_tick_, {K}, io::DType::kF8);
+  m["stream_time_s"] = io::make_array(stream_time_, {K}, io::DType::kF8);
+  m["stream_q"] = array(sq_, K, n_);
+  m["stream_dq"] = array(sdq_, K, n_);
+  m["stream_root_pos"] = array(spos_, K, 3);
+  m["stream_root_rot"] = array(srot_, K, 4);
   m["joint_names"] = io::make_string_array(names_);
   io::write_npz(path, m);
 }
@@ -108,11 +128,7 @@ Recording read_recording(const std::filesystem::path& path) {
   }
   io::require_shape(f.at("ref_root_pos"), {T, 3}, path.string(), "ref_root_pos");
   io::require_shape(f.at("ref_root_rot"), {T, 4}, path.string(), "ref_root_rot");
-  const motion::RowMatrixXd pos = f.at("ref_root_pos").to_matrix(), rot = f.at("ref_root_rot").to_matrix();
   if (static_cast<int64_t>(r.phase.size()) != T) throw Error(path.string(), "'phase' and 'time_s' differ in length");
-  const std::vector<double> ticks = f.at("ref_tick").to_doubles();
-  if (static_cast<int64_t>(ticks.size()) != T) throw Error(path.string(), "'ref_tick' and 'time_s' differ in length");
-  std::vector<int> rows;  // one per control tick of the stream
   for (int64_t t = 0; t < T; ++t) {
     robot::MotorCommand c;
     c.q = m[0].row(t).transpose();
@@ -122,22 +138,22 @@ Recording read_recording(const std::filesystem::path& path) {
     c.tau = m[4].row(t).transpose();
     r.commands.push_back(std::move(c));
     r.state_q.push_back(m[5].row(t).transpose());
-    if (r.phase[t] != static_cast<int>(Phase::kStream)) continue;
-    if (ticks[t] >= 0 && (rows.empty() || ticks[t] != ticks[rows.back()])) rows.push_back(static_cast<int>(t));
   }
+  // The streamed references, as the control thread logged them: one frame per control tick.
+  const int64_t K = static_cast<int64_t>(f.at("stream_tick").to_doubles().size());
+  io::require_shape(f.at("stream_q"), {K, n}, path.string(), "stream_q");
+  io::require_shape(f.at("stream_dq"), {K, n}, path.string(), "stream_dq");
+  io::require_shape(f.at("stream_root_pos"), {K, 3}, path.string(), "stream_root_pos");
+  io::require_shape(f.at("stream_root_rot"), {K, 4}, path.string(), "stream_root_rot");
   control::ReferenceMotion& ref = r.references;
   ref.fps = 50.0;
-  const int k = static_cast<int>(rows.size());
-  ref.dof_pos.resize(k, n);
-  ref.dof_vel.resize(k, n);
-  ref.root_pos.resize(k, 3);
-  ref.root_rot.resize(k, 4);
-  for (int i = 0; i < k; ++i) {
-    ref.dof_pos.row(i) = m[6].row(rows[i]);
-    ref.dof_vel.row(i) = m[7].row(rows[i]);
-    ref.root_pos.row(i) = pos.row(rows[i]);
-    ref.root_rot.row(i) = rot.row(rows[i]);
-  }
+  ref.dof_pos = f.at("stream_q").to_matrix();
+  ref.dof_vel = f.at("stream_dq").to_matrix();
+  ref.root_pos = f.at("stream_root_pos").to_matrix();
+  ref.root_rot = f.at("stream_root_rot").to_matrix();
+  for (const char* k : {"stream_q", "stream_dq", "stream_root_pos", "stream_root_rot"})
+    if (!f.at(k).to_matrix().allFinite())
+      throw Error(path.string(), std::string("array '") + k + "' holds non-finite values");
   return r;
 }
 

@@ -92,10 +92,12 @@ struct DeployResult {
   std::string release;               // what the MotionSwitcher release did
   int mode_machine = 0;
   long states_received = 0, crc_failures = 0, commands_written = 0, periods = 0;
+  long commands_refused = 0;         // writes DDS refused (a reliable writer never blocks the loop)
   long control_ticks = 0, guard_clamps = 0, queue_jumps = 0;
   PeriodStats writer_period;         // the writer's wake-to-wake period
   PeriodStats state_age;             // age of the state a command was computed from
   PeriodStats control_compute;       // the controller's time per tick
+  PeriodStats write_call;            // how long each DDS write took
   double queue_depth_max_s = 0;
   double streamed_s = 0;
   bool realtime_scheduling = false;  // SCHED_FIFO granted to the writer

@@ -10,6 +10,10 @@
 //   ref_q, ref_dq (T,n), ref_root_pos (T,3), ref_root_rot (T,4): the reference frame the command
 //                          tracks (the default pose outside streaming); ref_tick (T,): the
 //                          control tick that made the command (-1 outside streaming)
+//   stream_tick (K,), stream_time_s (K,), stream_q, stream_dq (K,n), stream_root_pos (K,3),
+//   stream_root_rot (K,4): every control tick of the stream phase and the frame it tracked,
+//                          logged by the control thread itself (a stalled writer can miss a
+//                          20 ms tick that the controller made up for at once)
 //   joint_names (n,)
 #pragma once
 
@@ -30,6 +34,9 @@ class Recorder {
   // t: since the writer started; state_age: how old the state was [s].
   void add(double t, double state_age, Phase phase, const robot::LowState& state, const robot::MotorCommand& cmd,
            const control::RefFrame& target, long target_tick, double arm_weight, bool sent);
+  // From the control thread, once per control tick of the stream phase whose command was kept.
+  // Touches only its own arrays: safe beside add() on the writer thread.
+  void add_stream_tick(long tick, double t, const control::RefFrame& target);
   long size() const { return static_cast<long>(time_.size()); }
   // Atomic (temporary name, then renamed).
   void write(const std::filesystem::path& path) const;
@@ -40,11 +47,12 @@ class Recorder {
   std::vector<double> time_, tick_, ref_tick_;
   std::vector<float> phase_, age_, weight_, sent_;
   std::vector<float> q_, dq_, tau_, quat_, gyro_, cq_, cdq_, ckp_, ckd_, ctau_, rq_, rdq_, rpos_, rrot_;
+  std::vector<double> stream_tick_, stream_time_;
+  std::vector<float> sq_, sdq_, spos_, srot_;
 };
 
 // A recording read back: every period's command and measured q at the writer's rate, and for a
-// replay the references it streamed, at the control rate (one frame per control tick: the rows
-// where ref_tick changes).
+// replay the references it streamed, at the control rate (the stream_* arrays).
 struct Recording {
   std::vector<std::string> joint_names;
   std::vector<double> time_s;
