@@ -146,17 +146,19 @@ torch::Tensor drop_path(const torch::Tensor& x, double p, bool training) {
   return x * keep;
 }
 
-CrossBlockImpl::CrossBlockImpl(int dim, int heads, int hidden, double dropout, double dp) : drop_path_rate(dp) {
+CrossBlockImpl::CrossBlockImpl(int dim, int heads, int hidden, double dropout, double dp, bool rope, bool cond_norm)
+    : rope(rope), drop_path_rate(dp) {
   norm1 = register_module("norm1", torch::nn::LayerNorm(torch::nn::LayerNormOptions({dim})));
-  norm_c = register_module("norm_c", torch::nn::LayerNorm(torch::nn::LayerNormOptions({dim})));
+  if (cond_norm) norm_c = register_module("norm_c", torch::nn::LayerNorm(torch::nn::LayerNormOptions({dim})));
   norm2 = register_module("norm2", torch::nn::LayerNorm(torch::nn::LayerNormOptions({dim})));
   attn = register_module("attn", Attention(dim, heads, dropout, true));
   mlp = register_module("mlp", Mlp(dim, hidden, dropout));
 }
 
-torch::Tensor CrossBlockImpl::forward(const torch::Tensor& x, const torch::Tensor& cond, const Rope& rope) {
-  auto h = x + drop_path(attn(layer_norm(norm1, x), layer_norm(norm_c, cond), &rope, &rope), drop_path_rate,
-                         is_training());
+torch::Tensor CrossBlockImpl::forward(const torch::Tensor& x, const torch::Tensor& cond, const Rope& rope_qk) {
+  const Rope* r = rope ? &rope_qk : nullptr;
+  auto c = norm_c ? layer_norm(norm_c, cond) : cond;
+  auto h = x + drop_path(attn(layer_norm(norm1, x), c, r, r), drop_path_rate, is_training());
   return h + drop_path(mlp(layer_norm(norm2, h)), drop_path_rate, is_training());
 }
 
@@ -237,13 +239,16 @@ DenoiserImpl::DenoiserImpl(const DenoiserConfig& c) : config(c) {
   audio = register_module("audio", AudioEncoder(c));
   if (c.affect_condition) {
     emotion = register_module("emotion", torch::nn::Embedding(c.num_emotions + 1, cd));
-    speaker = register_module("speaker", torch::nn::Embedding(c.num_speakers + 1, cd));
     emotion->weight.mul_(0.1);
+  }
+  if (c.speaker_condition) {
+    speaker = register_module("speaker", torch::nn::Embedding(c.num_speakers + 1, cd));
     speaker->weight.mul_(0.1);
   }
   null_cond = register_parameter("null_cond", torch::randn({c.tokens, cd}) * 0.1);
   cross = register_module("cross", torch::nn::ModuleList());
-  for (int i = 0; i < c.cross_layers; ++i) cross->push_back(CrossBlock(cd, c.heads, c.ff * P, c.dropout, c.drop_path));
+  for (int i = 0; i < c.cross_layers; ++i)
+    cross->push_back(CrossBlock(cd, c.heads, c.ff * P, c.dropout, c.drop_path, c.cross_rope, c.cond_norm));
   st = register_module("st", torch::nn::ModuleList());
   for (int i = 0; i < c.st_layers; ++i) st->push_back(SpatialTemporalBlock(c, c.drop_path));
   norm_out = register_module("norm_out", torch::nn::LayerNorm(torch::nn::LayerNormOptions({d})));
@@ -261,11 +266,8 @@ torch::Tensor DenoiserImpl::encode_condition(const Condition& c) {
   const int64_t b = c.audio.size(0);
   const auto dtype = null_cond.scalar_type();
   auto seq = audio(c.audio.to(null_cond.device(), dtype));  // (B, T, cond_dim)
-  if (cf.affect_condition) {
-    auto e = emotion(label_index(c.emotion, b, cf.num_emotions, seq.device()));
-    auto s = speaker(label_index(c.speaker, b, cf.num_speakers, seq.device()));
-    seq = seq + (e + s).unsqueeze(1);
-  }
+  if (cf.affect_condition) seq = seq + emotion(label_index(c.emotion, b, cf.num_emotions, seq.device())).unsqueeze(1);
+  if (cf.speaker_condition) seq = seq + speaker(label_index(c.speaker, b, cf.num_speakers, seq.device())).unsqueeze(1);
   if (c.keep.defined()) {
     if (c.keep.dim() != 1 || c.keep.size(0) != b)
       throw std::invalid_argument("denoiser: condition keep has shape " + shape_of(c.keep) + ", expected (" +

@@ -16,7 +16,11 @@ using nlohmann::json;
 DenoiserConfig profile_config(const std::string& name) {
   DenoiserConfig c;
   c.profile = name;
-  if (name == "paper") return c;
+  if (name == "paper") {
+    c.cross_rope = false;  // paper-literal: Eq. 4 as written
+    c.cond_norm = false;
+    return c;
+  }
   if (name == "cpu") {
     c.d_model = 128;
     c.ff = 512;
@@ -74,6 +78,9 @@ json to_json(const DenoiserConfig& c) {
               {"temporal_attention", c.temporal_attention},
               {"spatial_attention", c.spatial_attention},
               {"affect_condition", c.affect_condition},
+              {"speaker_condition", c.speaker_condition},
+              {"cross_rope", c.cross_rope},
+              {"cond_norm", c.cond_norm},
               {"objective", c.objective},
               {"time_sampler", c.time_sampler},
               {"delta_max", c.delta_max},
@@ -86,6 +93,8 @@ json to_json(const DenoiserConfig& c) {
               {"t_max_range", c.t_max_range},
               {"meanflow_omega", c.meanflow_omega},
               {"cond_dropout", c.cond_dropout},
+              {"emotion_dropout", c.emotion_dropout},
+              {"speaker_dropout", c.speaker_dropout},
               {"adaptive_p", c.adaptive_p},
               {"adaptive_eps", c.adaptive_eps},
               {"lambda_u", c.lambda_u},
@@ -131,6 +140,9 @@ DenoiserConfig parse_denoiser_config(const json& j, const std::string& where) {
   take(j, "temporal_attention", &c.temporal_attention, where);
   take(j, "spatial_attention", &c.spatial_attention, where);
   take(j, "affect_condition", &c.affect_condition, where);
+  take(j, "speaker_condition", &c.speaker_condition, where);
+  take(j, "cross_rope", &c.cross_rope, where);
+  take(j, "cond_norm", &c.cond_norm, where);
   take(j, "objective", &c.objective, where);
   take(j, "time_sampler", &c.time_sampler, where);
   take(j, "delta_max", &c.delta_max, where);
@@ -143,6 +155,8 @@ DenoiserConfig parse_denoiser_config(const json& j, const std::string& where) {
   take(j, "t_max_range", &c.t_max_range, where);
   take(j, "meanflow_omega", &c.meanflow_omega, where);
   take(j, "cond_dropout", &c.cond_dropout, where);
+  take(j, "emotion_dropout", &c.emotion_dropout, where);
+  take(j, "speaker_dropout", &c.speaker_dropout, where);
   take(j, "adaptive_p", &c.adaptive_p, where);
   take(j, "adaptive_eps", &c.adaptive_eps, where);
   take(j, "lambda_u", &c.lambda_u, where);
@@ -176,6 +190,8 @@ DenoiserConfig parse_denoiser_config(const json& j, const std::string& where) {
   require(in(c.t_max_range[0], 0, 1) && in(c.t_max_range[1], c.t_max_range[0], 1), where,
           "t_max_range must be [lo, hi] with 0 <= lo <= hi <= 1");
   require(in(c.cond_dropout, 0, 1), where, "cond_dropout must be in [0, 1]");
+  require(in(c.emotion_dropout, 0, 1) && in(c.speaker_dropout, 0, 1), where,
+          "emotion_dropout and speaker_dropout must be in [0, 1]");
   require(c.adaptive_p >= 0 && c.adaptive_eps > 0, where, "adaptive_p must be >= 0 and adaptive_eps > 0");
   require(c.lambda_u >= 0 && c.lambda_v >= 0, where, "lambda_u and lambda_v must be >= 0");
   require(c.jvp_tangent == "model" || c.jvp_tangent == "target", where,

@@ -60,6 +60,23 @@ torch::Tensor keep_mask(const FlowBatch& b, const DenoiserConfig& c, at::Generat
   return keep;
 }
 
+// Label dropout: each label replaced by -1 (the "unknown" row) with its own probability.
+torch::Tensor drop_labels(const torch::Tensor& labels, double p, at::Generator& gen) {
+  if (!labels.defined() || p <= 0) return labels;
+  const auto drop = (torch::rand({labels.size(0)}, gen, torch::kDouble) < p).to(labels.device());
+  return torch::where(drop, torch::full_like(labels, -1), labels);
+}
+
+// The condition a training step sees: the batch's, with condition and label dropout.
+Condition training_condition(const FlowBatch& b, const DenoiserConfig& c, const torch::Tensor& keep,
+                             at::Generator& gen) {
+  Condition cond = b.cond;
+  cond.keep = keep;
+  cond.emotion = drop_labels(b.cond.emotion, c.emotion_dropout, gen);
+  cond.speaker = drop_labels(b.cond.speaker, c.speaker_dropout, gen);
+  return cond;
+}
+
 // (t, r) with r <= t by c's sampler; the first n_fm samples get r = t.
 std::pair<torch::Tensor, torch::Tensor> sample_tr(const DenoiserConfig& c, int64_t b, int64_t n_fm, at::Generator& gen,
                                                   const torch::TensorOptions& o) {
@@ -102,8 +119,7 @@ LossResult imf_loss(Denoiser& net, const DenoiserConfig& c, const FlowBatch& b, 
   auto zt = expand4(1 - t) * x0 + expand4(t) * eps;
   auto v = eps - x0;
   auto seed = seed_tokens(x0, h);
-  Condition cond = b.cond;
-  cond.keep = keep;
+  const Condition cond = training_condition(b, c, keep, gen);
   auto cond_seq = net->encode_condition(cond);  // the condition encoder learns through u and v
 
   // The net's own instantaneous velocity (v head at h = 0) with the condition and with the null
@@ -140,8 +156,7 @@ LossResult meanflow_loss(Denoiser& net, const DenoiserConfig& c, const FlowBatch
   auto v = eps - x0;
   auto seed = seed_tokens(x0, h);
   auto guidance = no_guidance(B, o);
-  Condition cond = b.cond;
-  cond.keep = keep;
+  const Condition cond = training_condition(b, c, keep, gen);
   auto cond_seq = net->encode_condition(cond);
   auto v_g = v;
   if (c.meanflow_omega != 1.0) {
@@ -182,8 +197,7 @@ LossResult shortcut_loss(Denoiser& net, const DenoiserConfig& c, const FlowBatch
   auto target = eps - x0;
   auto seed = seed_tokens(x0, h);
   auto guidance = no_guidance(B, o);
-  Condition cond = b.cond;
-  cond.keep = keep;
+  const Condition cond = training_condition(b, c, keep, gen);
   auto cond_seq = net->encode_condition(cond);
   if (n_sc > 0) {
     torch::NoGradGuard no_grad;
@@ -214,8 +228,7 @@ LossResult plain_flow_loss(Denoiser& net, const DenoiserConfig& c, const FlowBat
   auto t = sample_tr(c, B, B, gen, o).first;
   auto keep = keep_mask(b, c, gen);
   auto zt = expand4(1 - t) * x0 + expand4(t) * eps;
-  Condition cond = b.cond;
-  cond.keep = keep;
+  const Condition cond = training_condition(b, c, keep, gen);
   auto pred = net->forward_encoded(zt, t, t, no_guidance(B, o), seed_tokens(x0, h), net->encode_condition(cond)).u;
   auto l = sample_mse(pred, eps - x0, h);
   auto loss = adaptive(l, c).mean();

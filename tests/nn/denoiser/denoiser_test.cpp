@@ -66,6 +66,10 @@ TEST(DenoiserConfig, ProfilesParseAndRoundTrip) {
   EXPECT_EQ(p.seed_tokens, 4);
   EXPECT_EQ(p.objective, "imf");
   EXPECT_EQ(p.resolved_time_sampler(), "uniform");
+  EXPECT_FALSE(p.cross_rope);  // paper-literal: Eq. 4 without RoPE or a condition norm
+  EXPECT_FALSE(p.cond_norm);
+  EXPECT_DOUBLE_EQ(p.emotion_dropout, 0.1);
+  EXPECT_DOUBLE_EQ(p.speaker_dropout, 0.1);
   EXPECT_THROW(denoiser_profile("huge"), std::invalid_argument);
 }
 
@@ -88,6 +92,8 @@ TEST(DenoiserConfig, RejectsUnknownKeysAndBadValuesNamingTheKey) {
   expect_error({{"delta_max", 0.0}}, "delta_max");
   expect_error({{"t_min_range", {0.6, 0.4}}}, "t_min_range");
   expect_error({{"jvp_tangent", "x"}}, "jvp_tangent");
+  expect_error({{"emotion_dropout", 1.5}}, "emotion_dropout");
+  expect_error({{"speaker_dropout", -0.1}}, "speaker_dropout");
   expect_error({{"tokens", "many"}}, "tokens");
   expect_error({{"profile", "huge"}}, "huge");
 }
@@ -158,7 +164,8 @@ TEST(Denoiser, AblationsRemoveTheirBlocks) {
   torch::manual_seed(0);
   Denoiser full(tiny());
   const int64_t n = count_parameters(*full);
-  for (const char* key : {"temporal_attention", "spatial_attention", "affect_condition"}) {
+  for (const char* key :
+       {"temporal_attention", "spatial_attention", "affect_condition", "speaker_condition", "cond_norm"}) {
     torch::manual_seed(0);
     Denoiser ablated(tiny({{key, false}}));
     EXPECT_LT(count_parameters(*ablated), n) << key;
@@ -206,13 +213,95 @@ TEST(Denoiser, ConditionsAndGuidanceChangeTheOutput) {
   EXPECT_GT(max_diff(d1[1], d2[1]), 1e-5);
   EXPECT_GT(max_diff(d1[0], base[0]), 1e-5);
 
-  // Without the affective condition, emotion and speaker do nothing.
+  // Without the affective condition the emotion does nothing; the speaker still counts.
   torch::manual_seed(0);
   Denoiser plain(tiny({{"affect_condition", false}}));
+  randomise_zero_inits(plain);
   plain->eval();
   other = in;
   other.cond.emotion = (in.cond.emotion + 3) % c.num_emotions;
   EXPECT_EQ(max_diff(run(plain, other).u, run(plain, in).u), 0.0);
+  other = in;
+  other.cond.speaker = torch::full({2}, 5, torch::kLong);
+  EXPECT_GT(max_diff(run(plain, other).u, run(plain, in).u), 1e-5) << "speaker without the affective condition";
+}
+
+// Cross-attention RoPE off: the condition has no position signal left, so the cross-attention
+// output is the same whatever order the audio tokens come in (the token-rate pooling keeps each
+// token's frames together). With RoPE on the order matters.
+TEST(Denoiser, CrossAttentionRopeIsWhatLetsATokenFindItsAudio) {
+  for (bool rope : {false, true}) {
+    torch::manual_seed(4);
+    const DenoiserConfig c = tiny({{"cross_rope", rope}, {"cond_norm", false}});
+    Denoiser net(c);
+    net->eval();
+    torch::NoGradGuard ng;
+    const auto in = inputs(c, 2);
+    auto h = torch::randn({2, c.tokens, c.cond_dim()});
+    auto cond = torch::randn({2, c.tokens, c.cond_dim()});
+    const auto perm = torch::randperm(c.tokens, torch::kLong);
+    auto block = net->cross[0]->as<CrossBlock>();
+    const auto a = block->forward(h, cond, net->rope_cross);
+    const auto b = block->forward(h, cond.index_select(1, perm), net->rope_cross);
+    if (rope)
+      EXPECT_GT(max_diff(a, b), 1e-4);
+    else
+      EXPECT_LT(max_diff(a, b), 1e-5);
+    EXPECT_EQ(static_cast<bool>(block->norm_c), false);
+  }
+}
+
+// Label dropout trains the "unknown" rows: with it their gradient is non-zero, without it (and
+// with no sample labelled unknown) exactly zero.
+TEST(Objectives, LabelDropoutTrainsTheUnknownRows) {
+  for (double p : {0.0, 0.5}) {
+    torch::manual_seed(3);
+    const DenoiserConfig c = tiny({{"emotion_dropout", p}, {"speaker_dropout", p}, {"cond_dropout", 0.0}, {"drop_path", 0.0}});
+    Denoiser net(c);
+    net->train();
+    auto in = inputs(c, 8, 4);
+    in.cond.speaker = torch::arange(8, torch::kLong) % c.num_speakers;
+    FlowBatch batch{in.z * 0.5, in.cond};
+    auto gen = make_generator(2);
+    flow_loss(net, c, batch, gen).loss.backward();
+    const double ge = net->emotion->weight.grad()[c.num_emotions].abs().max().item<double>();
+    const double gs = net->speaker->weight.grad()[c.num_speakers].abs().max().item<double>();
+    const double known = net->emotion->weight.grad().narrow(0, 0, c.num_emotions).abs().max().item<double>();
+    EXPECT_GT(known, 0.0);
+    if (p == 0.0) {
+      EXPECT_EQ(ge, 0.0);
+      EXPECT_EQ(gs, 0.0);
+    } else {
+      EXPECT_GT(ge, 0.0);
+      EXPECT_GT(gs, 0.0);
+    }
+  }
+}
+
+// Both JVP tangents train: the net's own v (iMF) and the guided target v* (the paper as written).
+TEST(Objectives, BothJvpTangentsLearn) {
+  for (const char* tangent : {"model", "target"}) {
+    torch::manual_seed(3);
+    const DenoiserConfig c = tiny({{"jvp_tangent", tangent}, {"drop_path", 0.0}, {"omega_max", 1.0}});
+    Denoiser net(c);
+    net->train();
+    auto in = inputs(c, 8, 4);
+    FlowBatch batch{in.z * 0.5, in.cond};
+    torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(2e-3));
+    double first = 0, last = 0;
+    for (int i = 0; i < 30; ++i) {
+      auto gen = make_generator(11);
+      auto res = flow_loss(net, c, batch, gen);
+      ASSERT_TRUE(std::isfinite(res.scalars.at("mse_u"))) << tangent;
+      if (i == 0) first = res.scalars.at("mse_u");
+      last = res.scalars.at("mse_u");
+      opt.zero_grad();
+      res.loss.backward();
+      opt.step();
+    }
+    EXPECT_LT(last, 0.8 * first) << tangent;
+    std::printf("jvp_tangent %s: mse_u %.4f -> %.4f in 30 steps\n", tangent, first, last);
+  }
 }
 
 // The JVP of u along (tz, tt) against central differences, in double precision.

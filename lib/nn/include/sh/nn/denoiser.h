@@ -8,19 +8,22 @@
 //            embedding of the guidance tuple (1 - 1/omega, t_min, t_max) (sinusoids, MLP)
 //   fuse     cat(token, emb) -> Linear(2d -> d) on every token, then temporal RoPE per part
 //   cross    cross_layers pre-norm blocks on the concatenated part channels (B, T, P*d): queries
-//            the motion, keys/values the condition sequence; RoPE on queries and keys over the
-//            shared time axis, so a token finds its own audio frame (the condition has no other
-//            position signal)
+//            the motion, keys/values the condition sequence; with cross_rope, RoPE on queries
+//            and keys over the shared time axis, so a token finds its own audio frame (the
+//            condition has no other position signal); with cond_norm, a LayerNorm on the
+//            condition (both off in the paper profile, as Eq. 4)
 //   cond     audio (B, T*4, channels) -> conv encoder -> avg-pool to the token rate (B, T, P*d),
-//            + emotion and speaker embeddings per token (index -1 -> a learned "unknown" row);
+//            + emotion and speaker embeddings per token (index -1 -> a learned "unknown" row,
+//            trained by label dropout);
 //            a learned null sequence (T, P*d) replaces it where keep is false (CFG, dropout)
 //   st       st_layers blocks on (B, P, T, d): x += DP(temporal attention over T per part, RoPE);
 //            x += DP(spatial attention over P per token, part-axis RoPE); x += DP(MLP); pre-norm
 //   heads    final LayerNorm, per-part Linear(d -> D) heads u and v
 // Attention is written from matmul and softmax so libtorch's forward-mode AD (the exact JVP of
 // flow.h) goes through every op; over the 3 parts it is broadcast products and sums, as 3 x 3
-// batched matmuls are slow in 1.13 (376 us fp32 for the (384, 3, 64) batch, bench_gen --profile). The ablations (temporal_attention, spatial_attention,
-// affect_condition) leave the corresponding sub-modules out.
+// batched matmuls are slow in 1.13 (376 us fp32 for the (384, 3, 64) batch, bench_gen --profile).
+// The ablations (temporal_attention, spatial_attention, affect_condition = emotion,
+// speaker_condition) leave the corresponding sub-modules out.
 #pragma once
 
 #include <torch/torch.h>
@@ -84,9 +87,12 @@ TORCH_MODULE(Mlp);
 torch::Tensor drop_path(const torch::Tensor& x, double p, bool training);
 
 struct CrossBlockImpl : torch::nn::Module {
-  CrossBlockImpl(int dim, int heads, int hidden, double dropout, double drop_path);
+  // rope: RoPE on queries and keys; cond_norm: a LayerNorm on the condition (cross_rope and
+  // cond_norm of the config; the paper has neither).
+  CrossBlockImpl(int dim, int heads, int hidden, double dropout, double drop_path, bool rope, bool cond_norm);
   // x (B, T, dim), cond (B, T, dim)
-  torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& cond, const Rope& rope);
+  torch::Tensor forward(const torch::Tensor& x, const torch::Tensor& cond, const Rope& rope_qk);
+  bool rope;
   torch::nn::LayerNorm norm1{nullptr}, norm_c{nullptr}, norm2{nullptr};
   Attention attn{nullptr};
   Mlp mlp{nullptr};

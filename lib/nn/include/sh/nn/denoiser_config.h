@@ -45,7 +45,13 @@ struct DenoiserConfig {
   // --- the paper's ablations
   bool temporal_attention = true;
   bool spatial_attention = true;
-  bool affect_condition = true;  // false: no emotion / speaker embeddings (audio only)
+  bool affect_condition = true;   // false: no emotion embedding (the paper's "w/o affective condition")
+  bool speaker_condition = true;  // false: no speaker embedding
+  // --- deviations from the paper (Eq. 4 is plain softmax(QK^T/sqrt(d))V on the raw condition),
+  // off in the paper profile: RoPE on the cross-attention's queries and keys over the shared
+  // time axis (the condition has no other position signal), and a LayerNorm on the condition.
+  bool cross_rope = true;
+  bool cond_norm = true;
   // --- objective: imf | meanflow | shortcut | flow
   std::string objective = "imf";
   // (t, r) sampling. "uniform": a, b ~ U(0,1), t = max, r = max(min, t - delta_max) (the
@@ -65,6 +71,11 @@ struct DenoiserConfig {
   std::array<double, 2> t_max_range = {0.5, 1.0};
   double meanflow_omega = 1.0;  // original MeanFlow's fixed CFG scale in the target (1 = none)
   double cond_dropout = 0.1;    // share of samples trained with the null condition
+  // Label dropout: the share of samples whose emotion (speaker) is replaced by the "unknown"
+  // row, each drawn on its own, so that row is trained and generation without a label uses a
+  // learned embedding (the paper's "unknown label embeddings"; supp.: dropout rates 0.1).
+  double emotion_dropout = 0.1;
+  double speaker_dropout = 0.1;
   // Losses: per sample L = mean over non-seed elements of the squared error; weighted
   // L / sg((L + adaptive_eps)^adaptive_p) (adaptive_p 0 = plain MSE).
   double adaptive_p = 1.0;

@@ -20,7 +20,8 @@
 //             one step of 2d is the mean of two no-grad steps of d.
 //   flow      plain flow matching: u(z_t, t, r = t) regresses v.
 // rho: per sample the mean squared error over the non-seed positions, adaptively weighted
-// L / sg((L + adaptive_eps)^adaptive_p). Condition dropout (cond_dropout) on every objective.
+// L / sg((L + adaptive_eps)^adaptive_p). Condition dropout (cond_dropout) and label dropout
+// (emotion_dropout, speaker_dropout: the label set to -1, unknown) on every objective.
 // Seed tokens: the first seed_tokens of x0 are fed as `seed` and masked out of the loss.
 // Randomness: noise, times, guidance and dropout masks come from the generator passed in;
 // drop-path inside the net uses torch's global generator (torch::manual_seed).
