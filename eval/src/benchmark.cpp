@@ -56,27 +56,38 @@ MethodRow evaluate(const std::string& name, const std::vector<datasets::ClipEntr
                    const ClipVisitor& visit) {
   MethodRow row;
   row.name = name;
-  std::vector<ClipBeatScore> beats;
+  std::vector<ClipBeatScore> beats, mismatched;
   std::vector<L1DiversitySum> l1;
   int asked = 0, matched = 0;
   double speed_sum = 0;
   int speed_steps = 0;
-  for (const datasets::ClipEntry& e : truth) {
-    const motion::Clip gt = datasets::read_beat2_npz(e.motion);
-    const motion::Clip m = motion_of(e);
-    if (visit) visit(e, m);
-    const io::Audio audio = io::read_wav(e.audio);
+  const auto speech = [&](const datasets::ClipEntry& e) {
+    io::Audio audio = io::read_wav(e.audio);
     if (audio.sample_rate != o.beat.sample_rate) {
       throw Error(e.audio.string(), "audio at " + std::to_string(audio.sample_rate) + " Hz, the protocol needs " +
                                         std::to_string(o.beat.sample_rate));
     }
-    const std::vector<double> onsets = audio_beats(audio.samples, m.frames(), o.beat);
+    return audio;
+  };
+  for (size_t i = 0; i < truth.size(); ++i) {
+    const datasets::ClipEntry& e = truth[i];
+    const motion::Clip gt = datasets::read_beat2_npz(e.motion);
+    const motion::Clip m = motion_of(e);
+    if (visit) visit(e, m);
+    const std::vector<double> onsets = audio_beats(speech(e).samples, m.frames(), o.beat);
     const Scored s = score_clip(m, e, gt.betas, onsets, body, o, classifier);
     beats.push_back(s.beat);
     l1.push_back(s.l1);
     nlohmann::json c{{"id", e.id}, {"frames", m.frames()}, {"bc", s.beat.score}, {"audio_beats", s.beat.audio_beats},
                      {"l1div", s.l1.frames ? s.l1.sum / static_cast<double>(s.l1.frames) : 0.0},
                      {"wrist_speed_m_s", s.wrist_steps ? s.wrist_speed_sum / s.wrist_steps : 0.0}};
+    if (truth.size() > 1) {
+      const datasets::ClipEntry& other = truth[(i + 1) % truth.size()];
+      const motion::RowMatrixXd joints = protocol_joints(body, gt.betas, m.poses);
+      mismatched.push_back(clip_beat_consistency(joints, audio_beats(speech(other).samples, m.frames(), o.beat), o.beat));
+      c["bc_mismatched"] = mismatched.back().score;
+      c["mismatched_speech"] = other.id;
+    }
     speed_sum += s.wrist_speed_sum;
     speed_steps += s.wrist_steps;
     if (classifier && e.name.emotion >= 0) {
@@ -89,6 +100,7 @@ MethodRow evaluate(const std::string& name, const std::vector<datasets::ClipEntr
   }
   row.clips = static_cast<int>(truth.size());
   row.bc = dataset_beat_consistency(beats);
+  if (!mismatched.empty()) row.bc_mismatched = dataset_beat_consistency(mismatched);
   row.l1div = l1_diversity(l1);
   row.wrist_speed = speed_steps ? speed_sum / speed_steps : 0.0;
   if (classifier && asked > 0) row.emotion_match = static_cast<double>(matched) / asked;
@@ -210,11 +222,12 @@ std::string format_table(const std::vector<MethodRow>& rows, const std::string& 
   if (format != "text" && format != "markdown" && format != "csv") {
     throw std::invalid_argument("format_table: format must be text, markdown or csv, got '" + format + "'");
   }
-  const std::vector<std::string> head{"Method", "FGD x10^-1", "BC", "Diversity", "Emotion match", "Wrist m/s", "NFE",
-                                      "AIST s", "Clips"};
+  const std::vector<std::string> head{"Method", "FGD x10^-1", "BC", "BC other speech", "Diversity", "Emotion match",
+                                      "Wrist m/s", "NFE", "AIST s", "Clips"};
   std::vector<std::vector<std::string>> cells;
   for (const MethodRow& r : rows) {
-    cells.push_back({r.name, r.fgd < 0 ? "-" : fmt(10.0 * r.fgd, "%.3f"), fmt(r.bc, "%.3f"), fmt(r.l1div, "%.3f"),
+    cells.push_back({r.name, r.fgd < 0 ? "-" : fmt(10.0 * r.fgd, "%.3f"), fmt(r.bc, "%.3f"),
+                     r.bc_mismatched < 0 ? "-" : fmt(r.bc_mismatched, "%.3f"), fmt(r.l1div, "%.3f"),
                      r.emotion_match < 0 ? "-" : fmt(100.0 * r.emotion_match, "%.1f%%"), fmt(r.wrist_speed, "%.3f"), r.nfe,
                      r.aist_s < 0 ? "-" : fmt(r.aist_s, "%.4f"),
                      std::to_string(r.clips)});

@@ -81,8 +81,38 @@ TEST(EvalBenchmark, GroundTruthCopyAndStillBody) {
   EXPECT_NE(md.find("| Ground Truth"), std::string::npos);
   EXPECT_NE(md.find("Mean pose"), std::string::npos);
   const std::string csv = sh::eval::format_table({gt}, "csv");
-  EXPECT_EQ(csv.substr(0, csv.find('\n')), "Method,FGD x10^-1,BC,Diversity,Emotion match,Wrist m/s,NFE,AIST s,Clips");
+  EXPECT_EQ(csv.substr(0, csv.find('\n')),
+            "Method,FGD x10^-1,BC,BC other speech,Diversity,Emotion match,Wrist m/s,NFE,AIST s,Clips");
+  EXPECT_LT(gt.bc_mismatched, 0.0);  // one clip: no other speech to score against
   EXPECT_THROW(sh::eval::format_table({gt}, "html"), std::invalid_argument);
+}
+
+// The control: each clip's motion against the next clip's speech. Two clips with the same motion
+// and different speech make the pairing checkable: clip A's mismatched score is the motion
+// against B's speech, which is clip B's own score, and the other way round.
+TEST(EvalBenchmark, BcAgainstMismatchedSpeechScoresEachClipWithTheNextClipsSpeech) {
+  SH_REQUIRE_SHARED(npz, "beat2-sample/2_scott_0_1_1.npz");
+  SH_REQUIRE_SHARED(wav, "beat2-sample/2_scott_0_1_1.wav");
+  SH_REQUIRE_SHARED(wav2, "beat2-sample/2_scott_0_2_2.wav");
+  const Folders f = make_folders(npz, wav, "eval_mismatched");
+  fs::copy_file(npz, f.data / "smplxflame_30" / "2_scott_0_2_2.npz");
+  fs::copy_file(wav2, f.data / "wave16k" / "2_scott_0_2_2.wav");
+  std::ofstream(f.data / "train_test_split.csv") << "id,type\n2_scott_0_1_1,test\n2_scott_0_2_2,test\n";
+  const auto truth = sh::eval::split_clips(sh::datasets::scan_beat2(f.data), "test");
+  ASSERT_EQ(truth.size(), 2u);
+  const sh::eval::MethodRow gt =
+      sh::eval::evaluate_ground_truth(truth, sh::body::standin_body(), sh::eval::BenchmarkOptions{}, nullptr);
+  const auto& a = gt.per_clip[0];
+  const auto& b = gt.per_clip[1];
+  EXPECT_EQ(a["id"], "2_scott_0_1_1");
+  EXPECT_EQ(a["mismatched_speech"], "2_scott_0_2_2");
+  EXPECT_EQ(b["mismatched_speech"], "2_scott_0_1_1");
+  EXPECT_DOUBLE_EQ(a["bc_mismatched"].get<double>(), b["bc"].get<double>());
+  EXPECT_DOUBLE_EQ(b["bc_mismatched"].get<double>(), a["bc"].get<double>());
+  EXPECT_NE(a["bc"].get<double>(), b["bc"].get<double>());  // the two speeches do differ
+  EXPECT_GE(gt.bc_mismatched, 0.0);
+  std::printf("real clip: BC %.4f against its own speech, %.4f against 2_scott_0_2_2's\n", a["bc"].get<double>(),
+              a["bc_mismatched"].get<double>());
 }
 
 TEST(EvalBenchmark, ToolPrintsTheTableAndFailsCleanly) {

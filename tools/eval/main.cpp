@@ -114,7 +114,9 @@ int main(int argc, char** argv) {
     std::fputs(table.c_str(), stdout);
     nlohmann::json methods = nlohmann::json::array();
     for (const auto& r : rows) {
-      methods.push_back({{"name", r.name}, {"nfe", r.nfe}, {"fgd", r.fgd < 0 ? nlohmann::json() : nlohmann::json(r.fgd)}, {"clips", r.clips}, {"bc", r.bc}, {"l1div", r.l1div},
+      methods.push_back({{"name", r.name}, {"nfe", r.nfe}, {"fgd", r.fgd < 0 ? nlohmann::json() : nlohmann::json(r.fgd)}, {"clips", r.clips}, {"bc", r.bc},
+                         {"bc_mismatched_speech", r.bc_mismatched < 0 ? nlohmann::json() : nlohmann::json(r.bc_mismatched)},
+                         {"l1div", r.l1div},
                          {"emotion_match", r.emotion_match < 0 ? nlohmann::json() : nlohmann::json(r.emotion_match)},
                          {"wrist_speed_m_s", r.wrist_speed},
                          {"aist_s", r.aist_s < 0 ? nlohmann::json() : nlohmann::json(r.aist_s)},

@@ -5,7 +5,9 @@
 //
 // Joint positions follow the BEAT2 protocol: the body's FK with the ground-truth clip's betas,
 // the method's poses with their global orientation, no translation. BC uses the ground truth's
-// speech. A prediction shorter than the ground truth is scored over its own length; a missing
+// speech; its control, BC against mismatched speech, scores each clip's motion against the
+// speech of the next clip of the split (the last against the first), so that a model (or a
+// corpus) that merely moves rhythmically scores as high there as against its own speech. A prediction shorter than the ground truth is scored over its own length; a missing
 // prediction is an sh::Error naming the folder and the first missing ids.
 #pragma once
 
@@ -33,6 +35,7 @@ struct MethodRow {
   std::string nfe = "-";                 // from the folder's meta.json {"nfe": ...}, if any
   int clips = 0;
   double bc = 0.0;
+  double bc_mismatched = -1.0;           // BC against another clip's speech; -1 with one clip
   double l1div = 0.0;
   double emotion_match = -1.0;           // fraction in [0, 1]; -1 without a classifier
   double fgd = -1.0;                     // raw FGD; -1 when not computed
