@@ -216,3 +216,37 @@ TEST(AudioFrameFeatures, TenMinutesStayAligned) {
   EXPECT_LE(k_det - k_true, 1);
   EXPECT_GE(k_det - k_true, 0);
 }
+
+// The 16 kHz channels on the motion frame grid: each frame's first 512 samples of the amplitude
+// envelope, and one indicator sample per detected onset, in the frame and at the offset of the
+// onset's sample.
+TEST(AudioSampleFeatures, ChannelsMatchTheirDefinition) {
+  const st::Stimulus s = st::make_stimulus(st::Event::kBurst, 7.3, 0.45, 0.05, 0.8, 1e-3, 21);
+  const sa::SampleFeatures f = sa::sample_features(s.samples, 16000);
+  const int64_t n = static_cast<int64_t>(s.samples.size());
+  constexpr int S = sa::kSamplesPerFrame;
+  ASSERT_EQ(f.num_frames(), n * 30 / 16000);
+  ASSERT_EQ(f.values.cols(), 2 * S);
+  const std::vector<float> env = sa::amplitude_envelope(s.samples, 1024);
+  for (int64_t k = 0; k < f.num_frames(); ++k) {
+    const int64_t b = sa::motion_frame_span(k, 16000).begin;
+    for (int i = 0; i < S; ++i) ASSERT_EQ(f.values(k, i), env[static_cast<size_t>(b + i)]) << k << " " << i;
+  }
+  const sa::Onsets onsets = sa::detect_onsets(s.samples, 16000);
+  ASSERT_GT(onsets.frames.size(), 5u);
+  int inside = 0;
+  for (int j : onsets.frames) {
+    const int64_t at = int64_t(j) * onsets.hop;
+    const int64_t k = sa::motion_frame_at_sample(at, 16000);
+    if (k >= f.num_frames()) continue;
+    ++inside;
+    const int64_t i = std::min<int64_t>(at - sa::motion_frame_span(k, 16000).begin, S - 1);
+    EXPECT_EQ(f.values(k, S + i), 1.0f) << "onset at sample " << at;
+  }
+  EXPECT_EQ(f.values.rightCols(S).sum(), static_cast<float>(inside));  // nothing else is marked
+  // A longer motion than the audio: the frames past it are zero in both channels.
+  const sa::SampleFeatures more = sa::sample_features(s.samples, 16000, f.num_frames() + 3);
+  EXPECT_TRUE(more.values.topRows(f.num_frames() - 1) == f.values.topRows(f.num_frames() - 1));
+  EXPECT_EQ(more.values.bottomRows(2).cwiseAbs().maxCoeff(), 0.0f);
+  EXPECT_EQ(sa::sample_features({}, 16000, 4).values.cwiseAbs().maxCoeff(), 0.0f);
+}

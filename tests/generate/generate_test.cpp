@@ -155,6 +155,41 @@ TEST(TrainGen, InitGrowsTheEmotionTableForAffectMoCapsEnthusiasm) {
   EXPECT_NE(std::find(names.begin(), names.end(), "enthusiasm"), names.end());
 }
 
+// The paper's audio path (model.audio_input=wav): 16 kHz amplitude and onset channels through the
+// strided encoder train, and the run's generator streams in chunks exactly as it generates the
+// whole clip, with the speech mattering.
+TEST(TrainGen, TheWavAudioPathTrainsAndGenerates) {
+  const Fixture& f = fixture();
+  nn::TrainGenOptions o;
+  o.data = f.corpus;
+  o.rvq = f.rvq;
+  o.out = sh::testing::temp_dir("train_gen_wav") / "gen";
+  o.show_progress = false;
+  o.config = nn::resolve_gen_config("", {"train.max_steps=6", "train.seed=4", "model.audio_input=wav"}, "tiny");
+  nn::train_gen(o);
+  const Generator g = Generator::load(o.out);
+  const std::vector<float> samples = speech("1_alex_0_73_73");
+  GenerateOptions go;
+  go.emotion = "anger";
+  go.speaker = 1;
+  const ClipResult whole = generate_clip(g, samples, go);
+  ASSERT_EQ(whole.frames.rows(), static_cast<int64_t>(samples.size()) * 30 / 16000);
+  EXPECT_TRUE(whole.frames.allFinite());
+  Stream s(g, go);
+  motion::RowMatrixXd streamed(whole.frames.rows(), motion::kFrameDims);
+  const auto take = [&](const std::vector<MotionWindow>& ws) {
+    for (const auto& w : ws) streamed.middleRows(w.first_frame, w.frames.rows()) = w.frames;
+  };
+  for (size_t pos = 0; pos < samples.size(); pos += 3000) {
+    s.push_audio(samples.data() + pos, std::min<size_t>(3000, samples.size() - pos));
+    take(s.pull());
+  }
+  take(s.finish());
+  EXPECT_EQ((streamed - whole.frames).cwiseAbs().maxCoeff(), 0.0);
+  std::vector<float> quiet(samples.size(), 0.0f);
+  EXPECT_GT((generate_clip(g, quiet, go).frames - whole.frames).cwiseAbs().maxCoeff(), 1e-4) << "the speech matters";
+}
+
 TEST(TrainGen, RefusesBadInput) {
   const Fixture& f = fixture();
   const fs::path root = sh::testing::temp_dir("train_gen_bad");

@@ -112,4 +112,36 @@ FrameFeatures frame_features(const std::vector<float>& samples, int sample_rate,
   return out;
 }
 
+SampleFeatures sample_features(const std::vector<float>& samples, int sample_rate, int64_t num_frames, int fps) {
+  const char* fn = "sample_features";
+  check_rates(sample_rate, fps, fn);
+  detail::require_finite(samples, fn);
+  const int64_t n = static_cast<int64_t>(samples.size());
+  const int64_t frames = num_frames < 0 ? motion_frame_count(n, sample_rate, fps) : num_frames;
+  constexpr int S = kSamplesPerFrame;
+  SampleFeatures out;
+  out.sample_rate = sample_rate;
+  out.fps = fps;
+  out.values.setZero(frames, 2 * S);
+  if (frames == 0 || n == 0) return out;
+
+  const std::vector<float> env = amplitude_envelope(samples, 1024);
+  for (int64_t k = 0; k < frames; ++k) {
+    const SampleSpan span = motion_frame_span(k, sample_rate, fps);
+    if (span.begin >= n) break;  // past the audio: stays zero
+    const int64_t kept = std::min<int64_t>({S, span.size(), n - span.begin});
+    for (int64_t i = 0; i < kept; ++i) out.values(k, i) = env[static_cast<size_t>(span.begin + i)];
+  }
+  const Onsets onsets = detect_onsets(samples, sample_rate);
+  for (int f : onsets.frames) {
+    const int64_t sample = int64_t(f) * onsets.hop;
+    if (sample >= n) continue;
+    const int64_t k = motion_frame_at_sample(sample, sample_rate, fps);
+    if (k >= frames) continue;
+    const int64_t i = std::min<int64_t>(sample - motion_frame_span(k, sample_rate, fps).begin, S - 1);
+    out.values(k, S + i) = 1.0f;
+  }
+  return out;
+}
+
 }  // namespace sh::audio

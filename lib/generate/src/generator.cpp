@@ -161,15 +161,21 @@ struct Stream::State {
     const int64_t s1 = std::min(received, audio::motion_frame_span(k1, kSampleRate, kFps).begin);
     std::vector<float> slice;
     if (s1 > s0) slice.assign(buffer.begin() + (s0 - buffer_start), buffer.begin() + (s1 - buffer_start));
-    audio::FrameFeatureOptions fo;
-    fo.num_frames = k1 - k0;
-    const auto f = audio::frame_features(slice, kSampleRate, fo);
     const auto& norm = g->model.audio_norm;
     const int C = static_cast<int>(norm.mean.size());
     torch::Tensor out = torch::empty({1, W(), C});
     float* p = out.data_ptr<float>();
-    for (int k = 0; k < W(); ++k) {
-      for (int c = 0; c < C; ++c) p[k * C + c] = (f.values(start - k0 + k, c) - norm.mean[c]) / norm.std[c];
+    const auto fill = [&](const auto& values) {
+      for (int k = 0; k < W(); ++k) {
+        for (int c = 0; c < C; ++c) p[k * C + c] = (values(start - k0 + k, c) - norm.mean[c]) / norm.std[c];
+      }
+    };
+    if (g->model.config.audio_input == "wav") {
+      fill(audio::sample_features(slice, kSampleRate, k1 - k0).values);
+    } else {
+      audio::FrameFeatureOptions fo;
+      fo.num_frames = k1 - k0;
+      fill(audio::frame_features(slice, kSampleRate, fo).values);
     }
     return out.to(g->device, g->dtype);
   }

@@ -217,6 +217,37 @@ torch::Tensor AudioEncoderImpl::forward(const torch::Tensor& audio) {
   return x.transpose(1, 2);
 }
 
+WavEncoderImpl::WavEncoderImpl(const DenoiserConfig& c)
+    : frames_per_token(c.frames_per_token), channels(c.audio_channels) {
+  const int w = c.audio_width;
+  const int widths[] = {w / 8, w / 4, w / 2, w / 2, w, w};
+  const int strides[] = {4, 4, 4, 2, 2, 2};  // product kSamplesPerFrame (512)
+  blocks = register_module("blocks", torch::nn::ModuleList());
+  int in = c.audio_channels;
+  // He initialisation for LeakyReLU(0.2): torch's default (a = sqrt 5) shrinks the variance
+  // about threefold per layer, which six layers without BatchNorm turn into an encoder whose
+  // output barely depends on the speech at the start of training.
+  torch::NoGradGuard no_grad;
+  for (int i = 0; i < 6; ++i) {
+    Conv1d conv(torch::nn::Conv1dOptions(in, widths[i], 15).stride(strides[i]).padding(7));
+    torch::nn::init::kaiming_normal_(conv->weight, 0.2, torch::kFanIn, torch::kLeakyReLU);
+    conv->bias.zero_();
+    blocks->push_back(conv);
+    in = widths[i];
+  }
+  conv_out = register_module("conv_out", Conv1d(torch::nn::Conv1dOptions(in, c.cond_dim(), 1)));
+}
+
+torch::Tensor WavEncoderImpl::forward(const torch::Tensor& audio) {
+  const int64_t b = audio.size(0), f = audio.size(1), s = audio.size(2) / channels;
+  // (B, F, [ch0 x S | ch1 x S]) -> (B, ch, F * S): the frames' samples back to back per channel.
+  auto x = audio.view({b, f, channels, s}).permute({0, 2, 1, 3}).reshape({b, channels, f * s});
+  for (const auto& m : *blocks) x = F::leaky_relu(m->as<Conv1d>()->forward(x), F::LeakyReLUFuncOptions().negative_slope(0.2));
+  x = conv_out(x);                                                   // (B, cond_dim, F)
+  x = F::avg_pool1d(x, F::AvgPool1dFuncOptions(frames_per_token));  // (B, cond_dim, T)
+  return x.transpose(1, 2);
+}
+
 DenoiserImpl::DenoiserImpl(const DenoiserConfig& c) : config(c) {
   const int P = c.parts, D = c.latent_dim, d = c.d_model, cd = c.cond_dim();
   const double bi = 1.0 / std::sqrt(static_cast<double>(D)), bo = 1.0 / std::sqrt(static_cast<double>(d));
@@ -236,7 +267,10 @@ DenoiserImpl::DenoiserImpl(const DenoiserConfig& c) : config(c) {
   guide_fc1 = register_module("guide_fc1", Linear(3 * d, d));
   guide_fc2 = register_module("guide_fc2", Linear(d, d));
   fuse = register_module("fuse", Linear(2 * d, d));
-  audio = register_module("audio", AudioEncoder(c));
+  if (c.audio_input == "wav")
+    wav_audio = register_module("wav_audio", WavEncoder(c));
+  else
+    audio = register_module("audio", AudioEncoder(c));
   if (c.affect_condition) {
     emotion = register_module("emotion", torch::nn::Embedding(c.num_emotions + 1, cd));
     emotion->weight.mul_(0.1);
@@ -262,10 +296,10 @@ torch::Tensor DenoiserImpl::null_condition(int64_t b) { return null_cond.unsquee
 
 torch::Tensor DenoiserImpl::encode_condition(const Condition& c) {
   const auto& cf = config;
-  check_shape(c.audio, {-1, cf.frames(), cf.audio_channels}, "condition audio");
+  check_shape(c.audio, {-1, cf.frames(), cf.audio_row()}, "condition audio");
   const int64_t b = c.audio.size(0);
-  const auto dtype = null_cond.scalar_type();
-  auto seq = audio(c.audio.to(null_cond.device(), dtype));  // (B, T, cond_dim)
+  const auto a = c.audio.to(null_cond.device(), null_cond.scalar_type());
+  auto seq = wav_audio ? wav_audio(a) : audio(a);  // (B, T, cond_dim)
   if (cf.affect_condition) seq = seq + emotion(label_index(c.emotion, b, cf.num_emotions, seq.device())).unsqueeze(1);
   if (cf.speaker_condition) seq = seq + speaker(label_index(c.speaker, b, cf.num_speakers, seq.device())).unsqueeze(1);
   if (c.keep.defined()) {

@@ -3,6 +3,7 @@
 #include <stdexcept>
 
 #include "config_fields.h"
+#include "sh/audio/features.h"
 #include "sh/core/error.h"
 #include "sh/io/config.h"
 
@@ -53,6 +54,10 @@ std::string DenoiserConfig::resolved_time_sampler() const {
   return objective == "meanflow" ? "logit_normal" : "uniform";
 }
 
+int DenoiserConfig::audio_row() const {
+  return audio_input == "wav" ? audio_channels * audio::kSamplesPerFrame : audio_channels;
+}
+
 std::vector<std::string> denoiser_profiles() { return {"paper", "cpu", "tiny"}; }
 
 json denoiser_profile(const std::string& name) { return to_json(profile_config(name)); }
@@ -70,6 +75,7 @@ json to_json(const DenoiserConfig& c) {
               {"st_layers", c.st_layers},
               {"drop_path", c.drop_path},
               {"dropout", c.dropout},
+              {"audio_input", c.audio_input},
               {"audio_channels", c.audio_channels},
               {"frames_per_token", c.frames_per_token},
               {"audio_width", c.audio_width},
@@ -132,6 +138,7 @@ DenoiserConfig parse_denoiser_config(const json& j, const std::string& where) {
   take(j, "st_layers", &c.st_layers, where);
   take(j, "drop_path", &c.drop_path, where);
   take(j, "dropout", &c.dropout, where);
+  take(j, "audio_input", &c.audio_input, where);
   take(j, "audio_channels", &c.audio_channels, where);
   take(j, "frames_per_token", &c.frames_per_token, where);
   take(j, "audio_width", &c.audio_width, where);
@@ -175,6 +182,10 @@ DenoiserConfig parse_denoiser_config(const json& j, const std::string& where) {
           "drop_path and dropout must be in [0, 1)");
   require(c.audio_channels >= 1 && c.frames_per_token >= 1 && c.audio_width >= 1, where,
           "audio_channels, frames_per_token and audio_width must be >= 1");
+  require(c.audio_input == "frames" || c.audio_input == "wav", where,
+          "audio_input must be frames or wav, not '" + c.audio_input + "'");
+  require(c.audio_input != "wav" || (c.audio_channels == 2 && c.audio_width >= 8), where,
+          "audio_input wav takes audio_channels 2 (amplitude, onset) and audio_width >= 8");
   require(c.num_emotions >= 1 && c.num_speakers >= 1, where, "num_emotions and num_speakers must be >= 1");
   require(c.objective == "imf" || c.objective == "meanflow" || c.objective == "shortcut" || c.objective == "flow",
           where, "objective must be imf, meanflow, shortcut or flow, not '" + c.objective + "'");

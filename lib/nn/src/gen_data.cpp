@@ -63,9 +63,14 @@ GenDataset load_gen_dataset(const fs::path& dir, const RvqTokenizer& tokenizer, 
           g.latents.middleCols(p * set.latent_dim, set.latent_dim) = pt->latent;
         }
         const io::Audio a = io::read_wav_16k(audio_of.at(c.id));
-        audio::FrameFeatureOptions fo;
-        fo.num_frames = int64_t(tokens) * set.frames_per_token;
-        g.audio = audio::frame_features(a.samples, a.sample_rate, fo).values;
+        const int64_t frames = int64_t(tokens) * set.frames_per_token;
+        if (options.audio_input == "wav") {
+          g.audio = audio::sample_features(a.samples, a.sample_rate, frames).values;
+        } else {
+          audio::FrameFeatureOptions fo;
+          fo.num_frames = frames;
+          g.audio = audio::frame_features(a.samples, a.sample_rate, fo).values;
+        }
         set.clips[k] = std::move(g);
       } catch (const std::exception& ex) {
         std::lock_guard<std::mutex> lock(error_mutex);
@@ -82,21 +87,27 @@ GenDataset load_gen_dataset(const fs::path& dir, const RvqTokenizer& tokenizer, 
   return set;
 }
 
-AudioNorm compute_audio_norm(const GenDataset& set) {
-  const int channels = set.clips.empty() ? 0 : static_cast<int>(set.clips.front().audio.cols());
-  std::vector<double> sum(channels, 0.0), sq(channels, 0.0);
+AudioNorm compute_audio_norm(const GenDataset& set, int channels) {
+  const int cols = set.clips.empty() ? 0 : static_cast<int>(set.clips.front().audio.cols());
+  const int groups = channels > 0 ? channels : cols;
+  if (groups == 0) return {};
+  if (cols % groups != 0)
+    throw std::invalid_argument("compute_audio_norm: " + std::to_string(cols) + " columns in " +
+                                std::to_string(groups) + " channels");
+  const int width = cols / groups;
+  std::vector<double> sum(groups, 0.0), sq(groups, 0.0);
   double n = 0;
   for (const auto& c : set.clips) {
-    for (int j = 0; j < channels; ++j) {
-      sum[j] += c.audio.col(j).cast<double>().sum();
-      sq[j] += c.audio.col(j).cast<double>().squaredNorm();
+    for (int j = 0; j < cols; ++j) {
+      sum[j / width] += c.audio.col(j).cast<double>().sum();
+      sq[j / width] += c.audio.col(j).cast<double>().squaredNorm();
     }
-    n += double(c.audio.rows());
+    n += double(c.audio.rows()) * width;
   }
   AudioNorm norm;
-  for (int j = 0; j < channels; ++j) {
-    const double m = sum[j] / std::max(1.0, n);
-    const double var = std::max(0.0, sq[j] / std::max(1.0, n) - m * m);
+  for (int j = 0; j < cols; ++j) {
+    const double m = sum[j / width] / std::max(1.0, n);
+    const double var = std::max(0.0, sq[j / width] / std::max(1.0, n) - m * m);
     norm.mean.push_back(static_cast<float>(m));
     norm.std.push_back(static_cast<float>(std::max(1e-6, std::sqrt(var))));
   }

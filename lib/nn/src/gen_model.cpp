@@ -30,9 +30,9 @@ GenModel load_gen_model(const fs::path& run, const std::string& device) {
   const GenConfig cfg = parse_gen_config(c.meta["config"], g.checkpoint.string());
   g.config = parse_denoiser_config(cfg.model, g.checkpoint.string() + ": model");
   g.audio_norm = audio_norm_from(c, g.checkpoint);
-  if (static_cast<int>(g.audio_norm.mean.size()) != g.config.audio_channels) {
+  if (static_cast<int>(g.audio_norm.mean.size()) != g.config.audio_row()) {
     throw Error(g.checkpoint.string(), "audio scaling has " + std::to_string(g.audio_norm.mean.size()) +
-                                           " channels, the model " + std::to_string(g.config.audio_channels));
+                                           " values per frame, the model " + std::to_string(g.config.audio_row()));
   }
   g.net = Denoiser(g.config);
   g.ema = c.meta.value("has_ema", false);

@@ -116,6 +116,7 @@ TrainGenResult train_gen_impl(const TrainGenOptions& options) {
   data_options.splits = cfg.data.splits;
   data_options.speakers = cfg.data.speakers;
   data_options.threads = t.workers;
+  data_options.audio_input = dc.audio_input;
   const GenDataset set = load_gen_dataset(options.data, tokenizer, data_options);
   for (const auto& clip : set.clips) {
     if (clip.emotion >= dc.num_emotions) {
@@ -136,11 +137,12 @@ TrainGenResult train_gen_impl(const TrainGenOptions& options) {
   } else if (!init_path.empty()) {
     norm = audio_norm_from(init_checkpoint, init_path);
   } else {
-    norm = compute_audio_norm(set);
+    norm = compute_audio_norm(set, dc.audio_input == "wav" ? dc.audio_channels : 0);
   }
-  if (static_cast<int>(norm.mean.size()) != dc.audio_channels) {
+  if (static_cast<int>(norm.mean.size()) != dc.audio_row()) {
     throw Error(options.data.string(), "audio features have " + std::to_string(norm.mean.size()) +
-                                           " channels, the model expects " + std::to_string(dc.audio_channels));
+                                           " values per frame, the model expects " + std::to_string(dc.audio_row()) +
+                                           " (audio_input " + dc.audio_input + ")");
   }
   const std::vector<GenWindow> windows = make_gen_windows(set, dc.tokens, t.stride_tokens);
   if (windows.empty()) {
@@ -211,7 +213,7 @@ TrainGenResult train_gen_impl(const TrainGenOptions& options) {
     save_checkpoint(ckpt_path, c);
   };
 
-  const int P = dc.parts, T = dc.tokens, D = dc.latent_dim, F = dc.frames(), C = dc.audio_channels;
+  const int P = dc.parts, T = dc.tokens, D = dc.latent_dim, F = dc.frames(), C = dc.audio_row();
   const int64_t todo = std::max<int64_t>(0, t.max_steps - result.start_step);
   std::unique_ptr<Progress> progress;
   if (options.show_progress && todo > 0) {

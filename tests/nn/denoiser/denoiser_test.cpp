@@ -34,7 +34,7 @@ Inputs inputs(const DenoiserConfig& c, int64_t b, uint64_t s = 0, torch::ScalarT
   in.g = torch::stack({1 + torch::rand({b}, gen, o), 0.5 * torch::rand({b}, gen, o), 0.5 + 0.5 * torch::rand({b}, gen, o)}, 1)
              .to(dt);
   in.seed = torch::randn({b, c.seed_tokens, c.parts, c.latent_dim}, gen, o).to(dt);
-  in.cond.audio = torch::rand({b, c.frames(), c.audio_channels}, gen, o).to(dt);
+  in.cond.audio = torch::rand({b, c.frames(), c.audio_row()}, gen, o).to(dt);
   in.cond.emotion = torch::arange(b, torch::kLong) % c.num_emotions;
   in.cond.speaker = torch::full({b}, -1, torch::kLong);
   return in;
@@ -93,6 +93,8 @@ TEST(DenoiserConfig, RejectsUnknownKeysAndBadValuesNamingTheKey) {
   expect_error({{"t_min_range", {0.6, 0.4}}}, "t_min_range");
   expect_error({{"jvp_tangent", "x"}}, "jvp_tangent");
   expect_error({{"emotion_dropout", 1.5}}, "emotion_dropout");
+  expect_error({{"audio_input", "mel"}}, "audio_input");
+  expect_error({{"audio_input", "wav"}, {"audio_channels", 3}}, "audio_channels");
   expect_error({{"speaker_dropout", -0.1}}, "speaker_dropout");
   expect_error({{"tokens", "many"}}, "tokens");
   expect_error({{"profile", "huge"}}, "huge");
@@ -226,6 +228,31 @@ TEST(Denoiser, ConditionsAndGuidanceChangeTheOutput) {
   EXPECT_GT(max_diff(run(plain, other).u, run(plain, in).u), 1e-5) << "speaker without the affective condition";
 }
 
+// The paper's audio path: 2 x 512 values per motion frame through the strided encoder, one
+// condition vector per token, each token's output moved by its own audio and (through the
+// receptive field) its neighbours', never by audio a window away; the JVP stays exact.
+TEST(Denoiser, WavAudioPathEncodesEachTokensSamples) {
+  torch::manual_seed(0);
+  const DenoiserConfig c = tiny({{"audio_input", "wav"}});
+  EXPECT_EQ(c.audio_row(), 1024);
+  Denoiser net(c);
+  net->eval();
+  EXPECT_TRUE(static_cast<bool>(net->wav_audio));
+  EXPECT_FALSE(static_cast<bool>(net->audio));
+  torch::NoGradGuard ng;
+  const auto in = inputs(c, 2);
+  const auto seq = net->wav_audio(in.cond.audio);
+  ASSERT_EQ(seq.sizes(), (std::vector<int64_t>{2, c.tokens, c.cond_dim()}));
+  auto changed = in.cond.audio.clone();
+  changed.select(1, c.frames() - 1).mul_(3.0);  // the last motion frame's samples
+  const auto diff = (net->wav_audio(changed) - seq).abs().amax({0, 2});  // per token
+  EXPECT_GT(diff[c.tokens - 1].item<double>(), 1e-6);
+  EXPECT_EQ(diff[0].item<double>(), 0.0);
+  auto bad = in;
+  bad.cond.audio = torch::rand({2, c.frames(), c.audio_channels});
+  EXPECT_THROW(run(net, bad), std::invalid_argument);
+}
+
 // Cross-attention RoPE off: the condition has no position signal left, so the cross-attention
 // output is the same whatever order the audio tokens come in (the token-rate pooling keeps each
 // token's frames together). With RoPE on the order matters.
@@ -339,6 +366,7 @@ void check_jvp(const DenoiserConfig& c, int64_t b) {
 }
 
 TEST(Jvp, EqualsCentralDifferencesTiny) { check_jvp(tiny(), 3); }
+TEST(Jvp, EqualsCentralDifferencesWavAudio) { check_jvp(tiny({{"audio_input", "wav"}}), 2); }
 
 TEST(Jvp, EqualsCentralDifferencesPaperSize) {
   check_jvp(parse_denoiser_config(denoiser_profile("paper"), "paper"), 1);

@@ -59,4 +59,25 @@ struct FrameFeatures {
 FrameFeatures frame_features(const std::vector<float>& samples, int sample_rate,
                              const FrameFeatureOptions& options = {});
 
+// The paper's 16 kHz input (GestureLSM's onset + amplitude path), kept on the motion frame grid:
+// for motion frame k the first kSamplesPerFrame samples of its span (the span has 533 or 534 at
+// 16 kHz / 30 fps; leaving its last ~21 samples out keeps every frame on its exact start sample,
+// where GestureLSM's fixed 540-sample stride drifts), in two channels:
+//   amplitude  amplitude_envelope(samples, 1024) at those samples
+//   onset      1 at the sample of each librosa onset (detect_onsets: frame j at sample j*hop), 0
+//              elsewhere; an onset in a span's left-out tail marks the span's last kept sample.
+//              (GestureLSM writes the onset frame indices as sample indices, which puts nearly
+//              every onset in a file's first 0.1 s; this is the indicator it meant.)
+// Row k of values = [amplitude x kSamplesPerFrame | onset x kSamplesPerFrame]; frames past the
+// end of the audio are zero. num_frames < 0: motion_frame_count(N).
+inline constexpr int kSamplesPerFrame = 512;
+struct SampleFeatures {
+  int sample_rate = 0;
+  int fps = 0;
+  Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> values;  // frames x 2 kSamplesPerFrame
+  int64_t num_frames() const { return values.rows(); }
+};
+SampleFeatures sample_features(const std::vector<float>& samples, int sample_rate, int64_t num_frames = -1,
+                               int fps = 30);
+
 }  // namespace sh::audio

@@ -34,7 +34,7 @@
 namespace sh::nn {
 
 struct Condition {
-  torch::Tensor audio;    // (B, tokens * frames_per_token, audio_channels) float
+  torch::Tensor audio;    // (B, tokens * frames_per_token, DenoiserConfig::audio_row()) float
   torch::Tensor emotion;  // (B) int64, -1 = unknown (undefined = all unknown)
   torch::Tensor speaker;  // (B) int64, -1 = unknown (undefined = all unknown)
   torch::Tensor keep;     // (B) bool or float; false -> the null condition (undefined = keep all)
@@ -122,6 +122,22 @@ struct AudioEncoderImpl : torch::nn::Module {
 };
 TORCH_MODULE(AudioEncoder);
 
+// The paper's audio path (audio_input "wav", GestureLSM's WavEncoder form): the 16 kHz
+// amplitude and onset channels of sample_features, kSamplesPerFrame = 512 per motion frame, as
+// one (B, 2, T*4*512) signal; six blocks of a kernel-15 convolution (strides 4, 4, 4, 2, 2, 2:
+// one output per motion frame) and LeakyReLU(0.2), widths audio_width x (1/8, 1/4, 1/2, 1/2, 1,
+// 1), He-initialised; a 1x1 convolution to cond_dim; avg-pool to the token rate. GestureLSM's blocks also carry
+// BatchNorm and a second convolution; both are left out for the CPU budget (the stack is about
+// 70 M multiply-adds per 128-frame window at audio_width 128).
+struct WavEncoderImpl : torch::nn::Module {
+  WavEncoderImpl(const DenoiserConfig& c);
+  torch::Tensor forward(const torch::Tensor& audio);  // (B, T*4, 2*512) -> (B, T, cond_dim)
+  torch::nn::ModuleList blocks{nullptr};
+  Conv1d conv_out{nullptr};
+  int frames_per_token, channels;
+};
+TORCH_MODULE(WavEncoder);
+
 struct DenoiserImpl : torch::nn::Module {
   explicit DenoiserImpl(const DenoiserConfig& c);
 
@@ -146,7 +162,8 @@ struct DenoiserImpl : torch::nn::Module {
   torch::Tensor u_w, u_b, v_w, v_b;   // (P, d, D), (P, D)  per-part output heads
   Linear seed_proj{nullptr}, time_h{nullptr}, time_fc1{nullptr}, time_fc2{nullptr},
       guide_fc1{nullptr}, guide_fc2{nullptr}, fuse{nullptr};
-  AudioEncoder audio{nullptr};
+  AudioEncoder audio{nullptr};    // audio_input "frames"
+  WavEncoder wav_audio{nullptr};  // audio_input "wav"
   torch::nn::Embedding emotion{nullptr}, speaker{nullptr};  // num + 1 rows: the last is "unknown"
   torch::Tensor null_cond;            // (T, cond_dim)
   torch::nn::ModuleList cross, st;

@@ -37,9 +37,14 @@ struct DenoiserConfig {
   double drop_path = 0.1;  // stochastic depth rate of every residual branch
   double dropout = 0.0;    // inside attention and MLPs
   // --- condition
-  int audio_channels = 2;    // per motion frame [amplitude, onset] (sh/audio/features.h frame_features)
+  // The audio input: "frames" = one [amplitude, onset] row per motion frame (sh/audio/features.h
+  // frame_features) through a dilated convolution stack; "wav" = the paper's 16 kHz amplitude
+  // envelope and onset indicator (sample_features: kSamplesPerFrame samples per motion frame)
+  // through a strided convolution stack of GestureLSM's WavEncoder form.
+  std::string audio_input = "frames";
+  int audio_channels = 2;    // [amplitude, onset]
   int frames_per_token = 4;  // audio comes per motion frame (tokens * 4), pooled to the token rate
-  int audio_width = 128;     // channels of the convolutional audio encoder
+  int audio_width = 128;     // channels of the convolutional audio encoder (its last blocks)
   int num_emotions = 8;      // index -1 = unknown: a learned "unknown" embedding
   int num_speakers = 31;
   // --- the paper's ablations
@@ -90,6 +95,9 @@ struct DenoiserConfig {
   int shortcut_levels = 7;
 
   int cond_dim() const { return parts * d_model; }
+  // Values per motion frame of Condition::audio: audio_channels, or audio_channels x
+  // kSamplesPerFrame for "wav" (row layout of sample_features).
+  int audio_row() const;
   int frames() const { return tokens * frames_per_token; }
   // time_sampler with "auto" resolved for this objective.
   std::string resolved_time_sampler() const;

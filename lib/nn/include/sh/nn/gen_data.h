@@ -24,7 +24,7 @@ struct GenClip {
   std::string split;
   int speaker = -1, emotion = -1;
   motion::RowMatrixXf latents;  // T' x (P * D)
-  motion::RowMatrixXf audio;    // (T' * 4) x audio channels, raw features
+  motion::RowMatrixXf audio;    // (T' * 4) x audio row (frame_features, or sample_features for "wav"), raw
   int tokens() const { return static_cast<int>(latents.rows()); }
 };
 
@@ -39,18 +39,21 @@ struct GenDataOptions {
   std::vector<std::string> splits = {"train"};
   std::vector<int> speakers;  // empty = all
   int threads = 2;
+  std::string audio_input = "frames";  // DenoiserConfig::audio_input: which features to compute
 };
 
 // sh::Error naming the folder when no selected clip has both motion and speech.
 GenDataset load_gen_dataset(const std::filesystem::path& dir, const RvqTokenizer& tokenizer,
                             const GenDataOptions& options = {});
 
-// Per-channel mean and standard deviation of the audio features over a set (the train split:
-// stored with the generator, so it is always fed the scaling it was trained with).
+// Mean and standard deviation of each column of the audio features over a set (the train
+// split: stored with the generator, so it is always fed the scaling it was trained with). With
+// channels > 0 the columns are that many equal blocks (sample_features' amplitude x 512 |
+// onset x 512) and each block shares its channel's statistics.
 struct AudioNorm {
   std::vector<float> mean, std;
 };
-AudioNorm compute_audio_norm(const GenDataset& set);
+AudioNorm compute_audio_norm(const GenDataset& set, int channels = 0);
 
 // Windows of `tokens` latent steps, starts 0, stride, 2 stride, ... (in tokens).
 struct GenWindow {

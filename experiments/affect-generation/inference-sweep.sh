@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# Issue 19, item 2, the inference-time candidates for the generator's jitter and weak emotion
+# contrast, one at a time on a trained generator (no training): the guidance scale, the seam
+# cross-fade and the noise seed. Each variant generates every held-out clip of the tiny
+# synthetic corpus with its own emotion and speaker; `socialhumanoid eval` scores them all
+# against the ground truth (BC and BC against mismatched speech, diversity, emotion match,
+# wrist speed).
+#
+#   experiments/affect-generation/inference-sweep.sh [WORK_DIR]   (default: out/affect-sweep)
+#
+# MODEL (default models/demo) is the generator; VARIANTS overrides the list below, each
+# "name|generate options".
+set -euo pipefail
+here="$(cd "$(dirname "$0")" && pwd)"
+root="$(cd "$here/../.." && pwd)"
+bin="$root/build/bin/socialhumanoid"
+work="${1:-$root/out/affect-sweep}"
+model="${MODEL:-$root/models/demo}"
+export OMP_WAIT_POLICY=PASSIVE
+mkdir -p "$work"
+[ -f "$work/corpus/synthetic.json" ] || "$bin" data synth --out "$work/corpus" --profile tiny --seed 1 > /dev/null
+source "$root/experiments/common.sh"  # emotion_of
+
+if [ -z "${VARIANTS:-}" ]; then
+  VARIANTS="cfg 1.8 (default)|--cfg 1.8
+cfg 1.0 (no guidance)|--cfg 1.0
+cfg 3.0|--cfg 3.0
+no seam cross-fade|--seam-blend 0
+noise seed 7|--seed 7"
+fi
+mapfile -t ids < <(awk -F, '$2 == "test" { print $1 }' "$work/corpus/train_test_split.csv")
+preds=()
+while IFS='|' read -r name opts; do
+  dir="$work/pred/$name"
+  preds+=(--pred "$dir")
+  [ -f "$dir/done" ] && continue
+  mkdir -p "$dir"
+  echo "{\"name\": \"$name\", \"nfe\": 1}" > "$dir/meta.json"
+  for id in "${ids[@]}"; do
+    IFS=_ read -r speaker _ _ sentence _ <<< "$id"
+    # shellcheck disable=SC2086  # opts is a list of options
+    "$bin" generate --model "$model" --audio "$work/corpus/wave16k/$id.wav" --emotion "$(emotion_of "$sentence")" \
+      --speaker "$speaker" --betas-from "$work/corpus/smplxflame_30/$id.npz" $opts --out "$dir/$id.npz" \
+      --report "$dir/$id.json" > /dev/null
+  done
+  touch "$dir/done"
+done <<< "$VARIANTS"
+"$bin" eval --data "$work/corpus" --split test --emotion-train-split train "${preds[@]}" --report "$work/eval.json"
