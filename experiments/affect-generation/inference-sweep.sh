@@ -4,7 +4,7 @@
 # cross-fade and the noise seed. Each variant generates every held-out clip of the tiny
 # synthetic corpus with its own emotion and speaker; `socialhumanoid eval` scores them all
 # against the ground truth (BC and BC against mismatched speech, diversity, emotion match,
-# wrist speed).
+# wrist speed), beside the tokenizer's own reconstruction of the ground truth.
 #
 #   experiments/affect-generation/inference-sweep.sh [WORK_DIR]   (default: out/affect-sweep)
 #
@@ -45,4 +45,18 @@ while IFS='|' read -r name opts; do
   done
   touch "$dir/done"
 done <<< "$VARIANTS"
+# The tokenizer alone: each held-out ground-truth clip encoded and decoded by the model's RVQ-VAE,
+# so what the generator cannot do is told apart from what its latent space cannot hold.
+rec="$work/pred/RVQ reconstruction"
+preds+=(--pred "$rec")
+if [ ! -f "$rec/done" ]; then
+  mkdir -p "$rec"
+  echo '{"name": "RVQ reconstruction of the ground truth", "nfe": "-"}' > "$rec/meta.json"
+  for id in "${ids[@]}"; do
+    "$bin" rvq encode --ckpt "$model/rvq.pt" --motion "$work/corpus/smplxflame_30/$id.npz" --out "$rec/$id.tokens.npz" > /dev/null
+    "$bin" rvq decode --ckpt "$model/rvq.pt" --tokens "$rec/$id.tokens.npz" --out "$rec/$id.npz" > /dev/null
+    rm "$rec/$id.tokens.npz"
+  done
+  touch "$rec/done"
+fi
 "$bin" eval --data "$work/corpus" --split test --emotion-train-split train "${preds[@]}" --report "$work/eval.json"

@@ -128,7 +128,7 @@ TORCH_MODULE(AudioEncoder);
 // one output per motion frame) and LeakyReLU(0.2), widths audio_width x (1/8, 1/4, 1/2, 1/2, 1,
 // 1), He-initialised; a 1x1 convolution to cond_dim; avg-pool to the token rate. GestureLSM's blocks also carry
 // BatchNorm and a second convolution; both are left out for the CPU budget (the stack is about
-// 70 M multiply-adds per 128-frame window at audio_width 128).
+// 180 M multiply-adds per 128-frame window at audio_width 128, counted from the layer shapes).
 struct WavEncoderImpl : torch::nn::Module {
   WavEncoderImpl(const DenoiserConfig& c);
   torch::Tensor forward(const torch::Tensor& audio);  // (B, T*4, 2*512) -> (B, T, cond_dim)
