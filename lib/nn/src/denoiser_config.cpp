@@ -105,6 +105,7 @@ json to_json(const DenoiserConfig& c) {
               {"adaptive_eps", c.adaptive_eps},
               {"lambda_u", c.lambda_u},
               {"lambda_v", c.lambda_v},
+              {"lambda_delta", c.lambda_delta},
               {"jvp_tangent", c.jvp_tangent},
               {"shortcut_fraction", c.shortcut_fraction},
               {"shortcut_levels", c.shortcut_levels}};
@@ -168,6 +169,7 @@ DenoiserConfig parse_denoiser_config(const json& j, const std::string& where) {
   take(j, "adaptive_eps", &c.adaptive_eps, where);
   take(j, "lambda_u", &c.lambda_u, where);
   take(j, "lambda_v", &c.lambda_v, where);
+  take(j, "lambda_delta", &c.lambda_delta, where);
   take(j, "jvp_tangent", &c.jvp_tangent, where);
   take(j, "shortcut_fraction", &c.shortcut_fraction, where);
   take(j, "shortcut_levels", &c.shortcut_levels, where);
@@ -204,7 +206,8 @@ DenoiserConfig parse_denoiser_config(const json& j, const std::string& where) {
   require(in(c.emotion_dropout, 0, 1) && in(c.speaker_dropout, 0, 1), where,
           "emotion_dropout and speaker_dropout must be in [0, 1]");
   require(c.adaptive_p >= 0 && c.adaptive_eps > 0, where, "adaptive_p must be >= 0 and adaptive_eps > 0");
-  require(c.lambda_u >= 0 && c.lambda_v >= 0, where, "lambda_u and lambda_v must be >= 0");
+  require(c.lambda_u >= 0 && c.lambda_v >= 0 && c.lambda_delta >= 0, where,
+          "lambda_u, lambda_v and lambda_delta must be >= 0");
   require(c.jvp_tangent == "model" || c.jvp_tangent == "target", where,
           "jvp_tangent must be model or target, not '" + c.jvp_tangent + "'");
   require(in(c.shortcut_fraction, 0, 1), where, "shortcut_fraction must be in [0, 1]");

@@ -139,9 +139,19 @@ LossResult imf_loss(Denoiser& net, const DenoiserConfig& c, const FlowBatch& b, 
   auto jvp = denoiser_jvp_encoded(net, zt, t, r, guidance, seed, cond_seq, tangent, torch::ones_like(t));
   auto V = jvp.u + expand4(t - r) * jvp.du;
   auto lu = sample_mse(V, v_target, h), lv = sample_mse(jvp.v, v_target, h);
-  auto loss = (c.lambda_u * adaptive(lu, c) + c.lambda_v * adaptive(lv, c)).mean();
-  return {loss,
-          {{"loss", loss.item<double>()}, {"mse_u", lu.mean().item<double>()}, {"mse_v", lv.mean().item<double>()}}};
+  auto per_sample = c.lambda_u * adaptive(lu, c) + c.lambda_v * adaptive(lv, c);
+  std::map<std::string, double> scalars{{"mse_u", lu.mean().item<double>()}, {"mse_v", lv.mean().item<double>()}};
+  if (c.lambda_delta > 0) {
+    // Differences along the token axis, from the last seed token on (its value is given).
+    const auto delta = [&](const torch::Tensor& x) { return x.narrow(2, 1, x.size(2) - 1) - x.narrow(2, 0, x.size(2) - 1); };
+    const int hd = std::max(0, h - 1);
+    auto ld = sample_mse(delta(V), delta(v_target), hd) + sample_mse(delta(jvp.v), delta(v_target), hd);
+    per_sample = per_sample + c.lambda_delta * adaptive(ld, c);
+    scalars["mse_delta"] = ld.mean().item<double>();
+  }
+  auto loss = per_sample.mean();
+  scalars["loss"] = loss.item<double>();
+  return {loss, scalars};
 }
 
 LossResult meanflow_loss(Denoiser& net, const DenoiserConfig& c, const FlowBatch& b, at::Generator& gen) {

@@ -196,7 +196,7 @@ TrainGenResult train_gen_impl(const TrainGenOptions& options) {
   resume = Checkpoint();
 
   ScalarLog csv(out / "scalars.csv",
-                {"step", "lr", "loss", "mse_u", "mse_v", "mse_fm", "mse_sc", "grad_norm", "windows_per_s", "elapsed_s"},
+                {"step", "lr", "loss", "mse_u", "mse_v", "mse_fm", "mse_sc", "mse_delta", "grad_norm", "windows_per_s", "elapsed_s"},
                 result.start_step);
   auto save = [&](int64_t step, double elapsed) {
     Checkpoint c;

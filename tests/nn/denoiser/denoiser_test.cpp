@@ -434,6 +434,32 @@ void check_objective_learns(const std::string& objective) {
 }
 
 TEST(Objectives, ImprovedMeanFlowLearns) { check_objective_learns("imf"); }
+
+// The token-difference term: absent by default, reported and learnt when weighted.
+TEST(Objectives, TokenDifferenceLossIsReportedAndLearns) {
+  torch::manual_seed(3);
+  auto in = inputs(tiny(), 8, 4);
+  FlowBatch batch{in.z * 0.5, in.cond};
+  auto gen0 = make_generator(11);
+  Denoiser plain(tiny());
+  EXPECT_EQ(flow_loss(plain, tiny(), batch, gen0).scalars.count("mse_delta"), 0u);
+  const DenoiserConfig c = tiny({{"lambda_delta", 1.0}, {"drop_path", 0.0}});
+  Denoiser net(c);
+  net->train();
+  torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(2e-3));
+  double first = 0, last = 0;
+  for (int i = 0; i < 30; ++i) {
+    auto gen = make_generator(11);
+    auto res = flow_loss(net, c, batch, gen);
+    if (i == 0) first = res.scalars.at("mse_delta");
+    last = res.scalars.at("mse_delta");
+    opt.zero_grad();
+    res.loss.backward();
+    opt.step();
+  }
+  EXPECT_GT(first, 0.0);
+  EXPECT_LT(last, 0.8 * first);
+}
 TEST(Objectives, MeanFlowLearns) { check_objective_learns("meanflow"); }
 TEST(Objectives, ShortcutLearns) { check_objective_learns("shortcut"); }
 TEST(Objectives, FlowMatchingLearns) { check_objective_learns("flow"); }

@@ -86,6 +86,10 @@ struct DenoiserConfig {
   double adaptive_p = 1.0;
   double adaptive_eps = 0.01;
   double lambda_u = 1.0, lambda_v = 1.0;
+  // imf: weight of a loss on the token-to-token differences of V and v against the target's
+  // (the velocity terms of EMAGE-style losses, here on the latent stream): it weighs the
+  // error's high-frequency part, which decodes to jitter. 0 = the paper's loss.
+  double lambda_delta = 0.0;
   // iMF's JVP tangent: "model" = the net's own v head at h = 0 (iMF), "target" = the guided
   // target v* (the paper's equation as written).
   std::string jvp_tangent = "model";

@@ -10,7 +10,9 @@
 //             v* = v + (1 - 1/omega_eff)(v_c - v_null) (v* = v for condition-dropped samples);
 //             the JVP of u along (tangent, 1, 0) at (z_t, t, r), tangent = v_c (jvp_tangent
 //             "model") or v* ("target"); V = u + (t - r) sg(du/dt); loss = lambda_u
-//             rho(V, v*) + lambda_v rho(v, v*), v the v head of the same forward.
+//             rho(V, v*) + lambda_v rho(v, v*), v the v head of the same forward; with
+//             lambda_delta > 0 also lambda_delta times the adaptively weighted sum of the
+//             errors of dV and dv against dv*, d the token-to-token difference ("mse_delta").
 //   meanflow  the original MeanFlow: logit-normal (t, r), meanflow_fm_fraction with r = t,
 //             target sg(v_g - (t - r) du/dt) with the JVP along (v_g, 1, 0), v_g = v (or the
 //             CFG mix with meanflow_omega); u head only.
