@@ -9,7 +9,8 @@
 #   experiments/affect-generation/inference-sweep.sh [WORK_DIR]   (default: out/affect-sweep)
 #
 # MODEL (default models/demo) is the generator; VARIANTS overrides the list below, each
-# "name|generate options".
+# "name|generate options[|generator run]" (the run defaults to MODEL; the RVQ reconstruction
+# row uses MODEL's tokenizer).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
@@ -30,16 +31,19 @@ noise seed 7|--seed 7"
 fi
 mapfile -t ids < <(awk -F, '$2 == "test" { print $1 }' "$work/corpus/train_test_split.csv")
 preds=()
-while IFS='|' read -r name opts; do
+while IFS='|' read -r name opts run; do
+  run="${run:-$model}"
   dir="$work/pred/$name"
   preds+=(--pred "$dir")
   [ -f "$dir/done" ] && continue
   mkdir -p "$dir"
-  echo "{\"name\": \"$name\", \"nfe\": 1}" > "$dir/meta.json"
+  nfe=1
+  [[ "$opts" =~ --nfe\ ([0-9]+) ]] && nfe="${BASH_REMATCH[1]}"
+  echo "{\"name\": \"$name\", \"nfe\": $nfe}" > "$dir/meta.json"
   for id in "${ids[@]}"; do
     IFS=_ read -r speaker _ _ sentence _ <<< "$id"
     # shellcheck disable=SC2086  # opts is a list of options
-    "$bin" generate --model "$model" --audio "$work/corpus/wave16k/$id.wav" --emotion "$(emotion_of "$sentence")" \
+    "$bin" generate --model "$run" --audio "$work/corpus/wave16k/$id.wav" --emotion "$(emotion_of "$sentence")" \
       --speaker "$speaker" --betas-from "$work/corpus/smplxflame_30/$id.npz" $opts --out "$dir/$id.npz" \
       --report "$dir/$id.json" > /dev/null
   done

@@ -305,31 +305,6 @@ TEST(Objectives, LabelDropoutTrainsTheUnknownRows) {
   }
 }
 
-// Both JVP tangents train: the net's own v (iMF) and the guided target v* (the paper as written).
-TEST(Objectives, BothJvpTangentsLearn) {
-  for (const char* tangent : {"model", "target"}) {
-    torch::manual_seed(3);
-    const DenoiserConfig c = tiny({{"jvp_tangent", tangent}, {"drop_path", 0.0}, {"omega_max", 1.0}});
-    Denoiser net(c);
-    net->train();
-    auto in = inputs(c, 8, 4);
-    FlowBatch batch{in.z * 0.5, in.cond};
-    torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(2e-3));
-    double first = 0, last = 0;
-    for (int i = 0; i < 30; ++i) {
-      auto gen = make_generator(11);
-      auto res = flow_loss(net, c, batch, gen);
-      ASSERT_TRUE(std::isfinite(res.scalars.at("mse_u"))) << tangent;
-      if (i == 0) first = res.scalars.at("mse_u");
-      last = res.scalars.at("mse_u");
-      opt.zero_grad();
-      res.loss.backward();
-      opt.step();
-    }
-    EXPECT_LT(last, 0.8 * first) << tangent;
-    std::printf("jvp_tangent %s: mse_u %.4f -> %.4f in 30 steps\n", tangent, first, last);
-  }
-}
 
 // The JVP of u along (tz, tt) against central differences, in double precision.
 void check_jvp(const DenoiserConfig& c, int64_t b) {
@@ -400,37 +375,42 @@ TEST(Jvp, PrimalKeepsItsGradient) {
   EXPECT_GE(compared, static_cast<int>(params.size()) - 1);
 }
 
-// A few Adam steps on one fixed batch (same noise and times each step) lower each objective's
-// loss.
-void check_objective_learns(const std::string& objective) {
+// Adam steps on one fixed batch (same noise and times each step): the first and last values of
+// the loss and of one of its scalars.
+struct Fit {
+  double first = 0, last = 0, first_key = 0, last_key = 0;
+};
+Fit fit_fixed_batch(const DenoiserConfig& c, int steps, const std::string& key) {
   torch::manual_seed(3);
-  const DenoiserConfig c = tiny({{"objective", objective}, {"drop_path", 0.0}, {"cond_dropout", 0.0}});
   Denoiser net(c);
   net->train();
   auto in = inputs(c, 8, 4);
   FlowBatch batch{in.z * 0.5, in.cond};
   torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(2e-3));
-  double first = 0, last = 0;
-  std::string key = objective == "shortcut" ? "mse_fm" : "mse_u";
-  double first_key = 0, last_key = 0;
-  const int steps = 40;
+  Fit f;
   for (int i = 0; i < steps; ++i) {
     auto gen = make_generator(11);
     auto res = flow_loss(net, c, batch, gen);
-    ASSERT_TRUE(std::isfinite(res.scalars.at("loss"))) << objective;
-    if (i == 0) first = res.scalars.at("loss"), first_key = res.scalars.at(key);
-    last = res.scalars.at("loss");
-    last_key = res.scalars.at(key);
+    EXPECT_TRUE(std::isfinite(res.scalars.at("loss"))) << c.objective;
+    if (i == 0) f.first = res.scalars.at("loss"), f.first_key = res.scalars.at(key);
+    f.last = res.scalars.at("loss");
+    f.last_key = res.scalars.at(key);
     opt.zero_grad();
     res.loss.backward();
     opt.step();
   }
-  // The reported loss is adaptively weighted, L / (L + 0.01): near 1 while L >> 0.01, so it only
-  // has to fall; the plain MSE has to fall by a fifth.
-  EXPECT_LT(last, first) << objective;
-  EXPECT_LT(last_key, 0.8 * first_key) << objective << " " << key;
-  std::printf("%s: loss %.4f -> %.4f, %s %.4f -> %.4f in %d steps\n", objective.c_str(), first, last, key.c_str(),
-              first_key, last_key, steps);
+  std::printf("%s: loss %.4f -> %.4f, %s %.4f -> %.4f in %d steps\n", c.objective.c_str(), f.first, f.last,
+              key.c_str(), f.first_key, f.last_key, steps);
+  return f;
+}
+
+// A few steps lower each objective's loss. The reported loss is adaptively weighted, L / (L +
+// 0.01): near 1 while L >> 0.01, so it only has to fall; the plain MSE has to fall by a fifth.
+void check_objective_learns(const std::string& objective) {
+  const std::string key = objective == "shortcut" ? "mse_fm" : "mse_u";
+  const Fit f = fit_fixed_batch(tiny({{"objective", objective}, {"drop_path", 0.0}, {"cond_dropout", 0.0}}), 40, key);
+  EXPECT_LT(f.last, f.first) << objective;
+  EXPECT_LT(f.last_key, 0.8 * f.first_key) << objective << " " << key;
 }
 
 TEST(Objectives, ImprovedMeanFlowLearns) { check_objective_learns("imf"); }
@@ -440,26 +420,22 @@ TEST(Objectives, TokenDifferenceLossIsReportedAndLearns) {
   torch::manual_seed(3);
   auto in = inputs(tiny(), 8, 4);
   FlowBatch batch{in.z * 0.5, in.cond};
-  auto gen0 = make_generator(11);
+  auto gen = make_generator(11);
   Denoiser plain(tiny());
-  EXPECT_EQ(flow_loss(plain, tiny(), batch, gen0).scalars.count("mse_delta"), 0u);
-  const DenoiserConfig c = tiny({{"lambda_delta", 1.0}, {"drop_path", 0.0}});
-  Denoiser net(c);
-  net->train();
-  torch::optim::Adam opt(net->parameters(), torch::optim::AdamOptions(2e-3));
-  double first = 0, last = 0;
-  for (int i = 0; i < 30; ++i) {
-    auto gen = make_generator(11);
-    auto res = flow_loss(net, c, batch, gen);
-    if (i == 0) first = res.scalars.at("mse_delta");
-    last = res.scalars.at("mse_delta");
-    opt.zero_grad();
-    res.loss.backward();
-    opt.step();
-  }
-  EXPECT_GT(first, 0.0);
-  EXPECT_LT(last, 0.8 * first);
+  EXPECT_EQ(flow_loss(plain, tiny(), batch, gen).scalars.count("mse_delta"), 0u);
+  const Fit f = fit_fixed_batch(tiny({{"lambda_delta", 1.0}, {"drop_path", 0.0}}), 30, "mse_delta");
+  EXPECT_GT(f.first_key, 0.0);
+  EXPECT_LT(f.last_key, 0.8 * f.first_key);
 }
+
+// Both JVP tangents train: the net's own v (iMF) and the guided target v* (the paper as written).
+TEST(Objectives, BothJvpTangentsLearn) {
+  for (const char* tangent : {"model", "target"}) {
+    const Fit f = fit_fixed_batch(tiny({{"jvp_tangent", tangent}, {"drop_path", 0.0}, {"omega_max", 1.0}}), 30, "mse_u");
+    EXPECT_LT(f.last_key, 0.8 * f.first_key) << tangent;
+  }
+}
+
 TEST(Objectives, MeanFlowLearns) { check_objective_learns("meanflow"); }
 TEST(Objectives, ShortcutLearns) { check_objective_learns("shortcut"); }
 TEST(Objectives, FlowMatchingLearns) { check_objective_learns("flow"); }
