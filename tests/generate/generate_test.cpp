@@ -22,6 +22,7 @@
 #include "sh/nn/precision.h"
 #include "sh/nn/rvq_config.h"
 #include "sh/nn/train.h"
+#include "sh/nn/tokenizer.h"
 #include "sh/nn/train_gen.h"
 #include "sh/synthetic/corpus.h"
 #include "sh/testing/testing.h"
@@ -188,6 +189,29 @@ TEST(TrainGen, TheWavAudioPathTrainsAndGenerates) {
   EXPECT_EQ((streamed - whole.frames).cwiseAbs().maxCoeff(), 0.0);
   std::vector<float> quiet(samples.size(), 0.0f);
   EXPECT_GT((generate_clip(g, quiet, go).frames - whole.frames).cwiseAbs().maxCoeff(), 1e-4) << "the speech matters";
+}
+
+// data.latent_scale: the run's copy of the tokenizer carries the new scale, so its latents are
+// the original's times old / new, from the same weights.
+TEST(TrainGen, LatentScaleIsWrittenIntoTheRunsTokenizer) {
+  const Fixture& f = fixture();
+  nn::TrainGenOptions o;
+  o.data = f.corpus;
+  o.rvq = f.rvq;
+  o.out = sh::testing::temp_dir("train_gen_scale") / "gen";
+  o.show_progress = false;
+  o.config = nn::resolve_gen_config("", {"train.max_steps=2", "train.seed=4", "data.latent_scale=1.25"}, "tiny");
+  nn::train_gen(o);
+  const nn::RvqTokenizer original = nn::RvqTokenizer::load(f.rvq / "checkpoint.pt");
+  const nn::RvqTokenizer copy = nn::RvqTokenizer::load(o.out / "rvq.pt");
+  EXPECT_DOUBLE_EQ(copy.config().model.latent_scale, 1.25);
+  const datasets::Beat2Folder corpus = datasets::scan_beat2(f.corpus);
+  const motion::Clip clip = datasets::read_beat2_npz(corpus.clips.front().motion);
+  const motion::RowMatrixXd frames = motion::encode_frames(clip.poses, clip.trans);
+  const auto a = original.encode(frames).parts.front().latent, b = copy.encode(frames).parts.front().latent;
+  const double ratio = original.config().model.latent_scale / 1.25;
+  EXPECT_LT((b - ratio * a).cwiseAbs().maxCoeff(), 1e-4 * (1 + a.cwiseAbs().maxCoeff()));
+  EXPECT_GT(a.cwiseAbs().maxCoeff(), 1e-3);
 }
 
 TEST(TrainGen, RefusesBadInput) {

@@ -67,7 +67,7 @@ json to_json(const GenConfig& c) {
                 {"threads", t.threads}, {"workers", t.workers}, {"device", t.device}}},
               {"data",
                {{"splits", c.data.splits}, {"speakers", c.data.speakers},
-                {"balance_emotions", c.data.balance_emotions}}}};
+                {"balance_emotions", c.data.balance_emotions}, {"latent_scale", c.data.latent_scale}}}};
 }
 
 GenConfig parse_gen_config(const json& j, const std::string& where) {
@@ -117,6 +117,7 @@ GenConfig parse_gen_config(const json& j, const std::string& where) {
   take(data, "splits", &c.data.splits, where, dp);
   take(data, "speakers", &c.data.speakers, where, dp);
   take(data, "balance_emotions", &c.data.balance_emotions, where, dp);
+  take(data, "latent_scale", &c.data.latent_scale, where, dp);
   require(t.stride_tokens >= 1 && t.batch_size >= 1, where, "train.stride_tokens and batch_size must be >= 1");
   require(t.lr > 0 && t.gamma > 0 && t.eps > 0 && t.weight_decay >= 0 && t.grad_clip >= 0, where,
           "train.lr, gamma and eps must be > 0, weight_decay and grad_clip >= 0");
@@ -128,6 +129,7 @@ GenConfig parse_gen_config(const json& j, const std::string& where) {
   require(t.device == "cpu" || t.device == "cuda" || t.device.rfind("cuda:", 0) == 0, where,
           "train.device must be cpu, cuda or cuda:N");
   require(!c.data.splits.empty(), where, "data.splits must name at least one split");
+  require(c.data.latent_scale >= 0, where, "data.latent_scale must be >= 0 (0: the tokenizer's own)");
   return c;
 }
 

@@ -87,7 +87,13 @@ TrainGenResult train_gen_impl(const TrainGenOptions& options) {
     const fs::path src = checkpoint_in(options.rvq);
     RvqTokenizer::load(src);  // refuse a bad tokenizer before anything is written
     fs::create_directories(out);
-    copy_atomic(src, rvq_path);
+    if (cfg.data.latent_scale > 0) {
+      Checkpoint rvq = load_checkpoint(src);
+      rvq.meta["config"]["model"]["latent_scale"] = cfg.data.latent_scale;
+      save_checkpoint(rvq_path, rvq);
+    } else {
+      copy_atomic(src, rvq_path);
+    }
   }
   const RvqTokenizer tokenizer = RvqTokenizer::load(rvq_path, t.device);
   if (tokenizer.parts().size() != 3) {

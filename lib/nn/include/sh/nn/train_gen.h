@@ -51,6 +51,10 @@ struct GenDataConfig {
   std::vector<std::string> splits = {"train"};
   std::vector<int> speakers;
   bool balance_emotions = false;
+  // The generator's latents are the tokenizer's encoder output / latent_scale (s_vq). 0 keeps
+  // the tokenizer's own; another value (a new run only) is written into the run's copy of the
+  // tokenizer, which decodes with it: the weights are the same, the scale is a post factor.
+  double latent_scale = 0.0;
 };
 
 struct GenConfig {
