@@ -100,7 +100,7 @@ struct Fixture {
     auto gen = make_generator(1);
     noise = torch::randn({1, c.parts, c.tokens, c.latent_dim}, gen, torch::kDouble).to(torch::kFloat);
     seed = torch::randn({1, c.seed_tokens, c.parts, c.latent_dim}, gen, torch::kDouble).to(torch::kFloat);
-    cond.audio = torch::rand({1, c.frames(), c.audio_channels}, gen, torch::kDouble).to(torch::kFloat);
+    cond.audio = torch::rand({1, c.frames(), c.audio_row()}, gen, torch::kDouble).to(torch::kFloat);
     cond.emotion = torch::tensor({3}, torch::kLong);
     cond.speaker = torch::tensor({1}, torch::kLong);
     const RvqConfig rc = parse_rvq_config(rvq_profile("paper"), "paper");
@@ -435,7 +435,7 @@ void train_step(benchmark::State& state, const std::string& profile, const std::
   auto g = make_generator(3);
   FlowBatch batch;
   batch.x0 = torch::randn({b, c.parts, c.tokens, c.latent_dim}, g, torch::kDouble).to(torch::kFloat);
-  batch.cond.audio = torch::rand({b, c.frames(), c.audio_channels}, g, torch::kDouble).to(torch::kFloat);
+  batch.cond.audio = torch::rand({b, c.frames(), c.audio_row()}, g, torch::kDouble).to(torch::kFloat);
   batch.cond.emotion = torch::randint(-1, c.num_emotions, {b}, g, torch::kLong);
   batch.cond.speaker = torch::randint(-1, c.num_speakers, {b}, g, torch::kLong);
   timed(state, "train step " + profile + " " + objective + " b64", [&] {

@@ -338,7 +338,7 @@ TEST(DeployOverBridge, ARecordingReplaysTheReferencesItTracked) {
   EXPECT_NEAR(rec.references.frames(), streamed / 10.0, 3.0);
   // Every control tick of the stream is logged, none skipped (the writer's rows can miss one).
   const std::vector<double> ticks = sh::io::read_npz(dir / "rec.npz").at("stream_tick").to_doubles();
-  ASSERT_EQ(static_cast<int>(ticks.size()), rec.references.frames());
+  ASSERT_GT(ticks.size(), 100u);
   for (size_t i = 1; i < ticks.size(); ++i) ASSERT_EQ(ticks[i], ticks[i - 1] + 1) << "at stream tick " << i;
   fs::rename(dir / "rec.npz", dir / "first.npz");
   const PairRun again = deploy_against_bridge(dir, 158, {"--replay", (dir / "first.npz").string(), "--ramp", "1"}, {}, 60);

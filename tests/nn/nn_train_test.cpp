@@ -16,6 +16,7 @@
 #include "sh/datasets/clips.h"
 #include "sh/io/npy.h"
 #include "sh/motion/frame333.h"
+#include "sh/nn/run_state.h"
 #include "sh/nn/rvq_config.h"
 #include "sh/nn/tokenizer.h"
 #include "sh/nn/train.h"
@@ -49,6 +50,22 @@ std::string without_timing(const std::string& row) {
   std::string r = row;
   for (int i = 0; i < 2; ++i) r = r.substr(0, r.rfind(','));
   return r;
+}
+
+// A run resumed by a build that logs another column: the kept rows are rewritten under the new
+// header (a missing column as nan), the rows past the resume step dropped.
+TEST(ScalarLog, ResumeRewritesTheKeptRowsInTheNewColumns) {
+  const fs::path p = sh::testing::temp_dir("scalar_log") / "scalars.csv";
+  write_file_atomic(p, "step,loss,mse_u\n10,1.5,0.5\n20,1.25,0.25\n30,1,0.2\n");
+  {
+    ScalarLog log(p, {"step", "loss", "mse_delta", "mse_u"}, 20);
+    log.append({{"step", 30}, {"loss", 0.5}, {"mse_delta", 0.125}, {"mse_u", 0.1}});
+  }
+  EXPECT_EQ(read_file(p), "step,loss,mse_delta,mse_u\n10,1.5,nan,0.5\n20,1.25,nan,0.25\n30,0.5,0.125,0.1\n");
+  {
+    ScalarLog same(p, {"step", "loss", "mse_delta", "mse_u"}, 10);  // same columns: rows kept as written
+  }
+  EXPECT_EQ(read_file(p), "step,loss,mse_delta,mse_u\n10,1.5,nan,0.5\n");
 }
 
 TEST(TrainRvq, ResumedAfterACrashItsLossesEqualAnUninterruptedRun) {

@@ -35,6 +35,8 @@ Recorder::Recorder(const robot::RobotModel& model, double reserve_s, double hz) 
   stream_tick_.reserve(ticks);
   stream_time_.reserve(ticks);
   for (auto* v : {&sq_, &sdq_}) v->reserve(ticks * n_);
+  spos_.reserve(ticks * 3);
+  srot_.reserve(ticks * 4);
 }
 
 void Recorder::add_stream_tick(long tick, double t, const control::RefFrame& target) {
@@ -141,6 +143,7 @@ Recording read_recording(const std::filesystem::path& path) {
   }
   // The streamed references, as the control thread logged them: one frame per control tick.
   const int64_t K = static_cast<int64_t>(f.at("stream_tick").to_doubles().size());
+  io::require_shape(f.at("stream_tick"), {K}, path.string(), "stream_tick");
   io::require_shape(f.at("stream_q"), {K, n}, path.string(), "stream_q");
   io::require_shape(f.at("stream_dq"), {K, n}, path.string(), "stream_dq");
   io::require_shape(f.at("stream_root_pos"), {K, 3}, path.string(), "stream_root_pos");

@@ -208,6 +208,8 @@ DenoiserConfig parse_denoiser_config(const json& j, const std::string& where) {
   require(c.adaptive_p >= 0 && c.adaptive_eps > 0, where, "adaptive_p must be >= 0 and adaptive_eps > 0");
   require(c.lambda_u >= 0 && c.lambda_v >= 0 && c.lambda_delta >= 0, where,
           "lambda_u, lambda_v and lambda_delta must be >= 0");
+  require(c.lambda_delta == 0 || c.objective == "imf", where,
+          "lambda_delta is a term of the imf loss only (objective " + c.objective + ")");
   require(c.jvp_tangent == "model" || c.jvp_tangent == "target", where,
           "jvp_tangent must be model or target, not '" + c.jvp_tangent + "'");
   require(in(c.shortcut_fraction, 0, 1), where, "shortcut_fraction must be in [0, 1]");

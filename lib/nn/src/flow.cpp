@@ -142,10 +142,10 @@ LossResult imf_loss(Denoiser& net, const DenoiserConfig& c, const FlowBatch& b, 
   auto per_sample = c.lambda_u * adaptive(lu, c) + c.lambda_v * adaptive(lv, c);
   std::map<std::string, double> scalars{{"mse_u", lu.mean().item<double>()}, {"mse_v", lv.mean().item<double>()}};
   if (c.lambda_delta > 0) {
-    // Differences along the token axis, from the last seed token on (its value is given).
+    // Differences along the token axis between non-seed tokens (difference k is token k+1
+    // minus token k; the seed positions' predictions are not trained, so none enters).
     const auto delta = [&](const torch::Tensor& x) { return x.narrow(2, 1, x.size(2) - 1) - x.narrow(2, 0, x.size(2) - 1); };
-    const int hd = std::max(0, h - 1);
-    auto ld = sample_mse(delta(V), delta(v_target), hd) + sample_mse(delta(jvp.v), delta(v_target), hd);
+    auto ld = sample_mse(delta(V), delta(v_target), h) + sample_mse(delta(jvp.v), delta(v_target), h);
     per_sample = per_sample + c.lambda_delta * adaptive(ld, c);
     scalars["mse_delta"] = ld.mean().item<double>();
   }

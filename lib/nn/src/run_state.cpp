@@ -103,6 +103,16 @@ void require_same_run(const json& saved, const json& now, const std::vector<std:
   }
 }
 
+namespace {
+std::vector<std::string> split_csv(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cell;
+  std::istringstream in(line);
+  while (std::getline(in, cell, ',')) out.push_back(cell);
+  return out;
+}
+}  // namespace
+
 ScalarLog::ScalarLog(const fs::path& path, std::vector<std::string> columns, int64_t start_step)
     : path_(path), columns_(std::move(columns)) {
   std::string header;
@@ -111,11 +121,24 @@ ScalarLog::ScalarLog(const fs::path& path, std::vector<std::string> columns, int
   if (fs::exists(path_)) {
     std::istringstream in(read_file(path_));
     std::string line;
-    std::getline(in, line);  // old header
+    std::getline(in, line);  // the old header: its rows are rewritten in these columns
+    const std::vector<std::string> old_columns = split_csv(line);
     while (std::getline(in, line)) {
       if (line.empty()) continue;
       const int64_t s = std::stoll(line.substr(0, line.find(',')));
-      if (s <= start_step) kept += line + "\n";
+      if (s > start_step) continue;
+      if (old_columns == columns_) {
+        kept += line + "\n";
+        continue;
+      }
+      const std::vector<std::string> cells = split_csv(line);
+      std::string row;
+      for (size_t i = 0; i < columns_.size(); ++i) {
+        const auto it = std::find(old_columns.begin(), old_columns.end(), columns_[i]);
+        const size_t j = static_cast<size_t>(it - old_columns.begin());
+        row += (i ? "," : "") + (it != old_columns.end() && j < cells.size() ? cells[j] : std::string("nan"));
+      }
+      kept += row + "\n";
     }
   }
   write_file_atomic(path_, kept);

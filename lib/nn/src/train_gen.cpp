@@ -146,9 +146,9 @@ TrainGenResult train_gen_impl(const TrainGenOptions& options) {
     norm = compute_audio_norm(set, dc.audio_input == "wav" ? dc.audio_channels : 0);
   }
   if (static_cast<int>(norm.mean.size()) != dc.audio_row()) {
-    throw Error(options.data.string(), "audio features have " + std::to_string(norm.mean.size()) +
-                                           " values per frame, the model expects " + std::to_string(dc.audio_row()) +
-                                           " (audio_input " + dc.audio_input + ")");
+    const std::string from = resuming ? ckpt_path.string() : !init_path.empty() ? init_path.string() : options.data.string();
+    throw Error(from, "its audio scaling has " + std::to_string(norm.mean.size()) + " values per frame, the model (audio_input " +
+                          dc.audio_input + ") expects " + std::to_string(dc.audio_row()));
   }
   const std::vector<GenWindow> windows = make_gen_windows(set, dc.tokens, t.stride_tokens);
   if (windows.empty()) {

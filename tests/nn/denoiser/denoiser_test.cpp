@@ -94,6 +94,7 @@ TEST(DenoiserConfig, RejectsUnknownKeysAndBadValuesNamingTheKey) {
   expect_error({{"jvp_tangent", "x"}}, "jvp_tangent");
   expect_error({{"emotion_dropout", 1.5}}, "emotion_dropout");
   expect_error({{"audio_input", "mel"}}, "audio_input");
+  expect_error({{"objective", "flow"}, {"lambda_delta", 1.0}}, "lambda_delta");
   expect_error({{"audio_input", "wav"}, {"audio_channels", 3}}, "audio_channels");
   expect_error({{"speaker_dropout", -0.1}}, "speaker_dropout");
   expect_error({{"tokens", "many"}}, "tokens");
