@@ -156,19 +156,24 @@ TEST(TrainGen, InitGrowsTheEmotionTableForAffectMoCapsEnthusiasm) {
   EXPECT_NE(std::find(names.begin(), names.end(), "enthusiasm"), names.end());
 }
 
+// A tiny generator trained briefly on the fixture's corpus and tokenizer with config overrides.
+fs::path train_variant(const std::string& name, std::vector<std::string> overrides) {
+  nn::TrainGenOptions o;
+  o.data = fixture().corpus;
+  o.rvq = fixture().rvq;
+  o.out = sh::testing::temp_dir(name) / "gen";
+  o.show_progress = false;
+  overrides.push_back("train.seed=4");
+  o.config = nn::resolve_gen_config("", overrides, "tiny");
+  nn::train_gen(o);
+  return o.out;
+}
+
 // The paper's audio path (model.audio_input=wav): 16 kHz amplitude and onset channels through the
 // strided encoder train, and the run's generator streams in chunks exactly as it generates the
 // whole clip, with the speech mattering.
 TEST(TrainGen, TheWavAudioPathTrainsAndGenerates) {
-  const Fixture& f = fixture();
-  nn::TrainGenOptions o;
-  o.data = f.corpus;
-  o.rvq = f.rvq;
-  o.out = sh::testing::temp_dir("train_gen_wav") / "gen";
-  o.show_progress = false;
-  o.config = nn::resolve_gen_config("", {"train.max_steps=6", "train.seed=4", "model.audio_input=wav"}, "tiny");
-  nn::train_gen(o);
-  const Generator g = Generator::load(o.out);
+  const Generator g = Generator::load(train_variant("train_gen_wav", {"train.max_steps=6", "model.audio_input=wav"}));
   const std::vector<float> samples = speech("1_alex_0_73_73");
   GenerateOptions go;
   go.emotion = "anger";
@@ -195,15 +200,9 @@ TEST(TrainGen, TheWavAudioPathTrainsAndGenerates) {
 // the original's times old / new, from the same weights.
 TEST(TrainGen, LatentScaleIsWrittenIntoTheRunsTokenizer) {
   const Fixture& f = fixture();
-  nn::TrainGenOptions o;
-  o.data = f.corpus;
-  o.rvq = f.rvq;
-  o.out = sh::testing::temp_dir("train_gen_scale") / "gen";
-  o.show_progress = false;
-  o.config = nn::resolve_gen_config("", {"train.max_steps=2", "train.seed=4", "data.latent_scale=1.25"}, "tiny");
-  nn::train_gen(o);
+  const fs::path run = train_variant("train_gen_scale", {"train.max_steps=2", "data.latent_scale=1.25"});
   const nn::RvqTokenizer original = nn::RvqTokenizer::load(f.rvq / "checkpoint.pt");
-  const nn::RvqTokenizer copy = nn::RvqTokenizer::load(o.out / "rvq.pt");
+  const nn::RvqTokenizer copy = nn::RvqTokenizer::load(run / "rvq.pt");
   EXPECT_DOUBLE_EQ(copy.config().model.latent_scale, 1.25);
   const datasets::Beat2Folder corpus = datasets::scan_beat2(f.corpus);
   const motion::Clip clip = datasets::read_beat2_npz(corpus.clips.front().motion);
