@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <fstream>
 #include <map>
+#include <optional>
 #include <stdexcept>
 
 #include "sh/body/forward.h"
@@ -37,11 +38,11 @@ void add_wrist_speed(const motion::RowMatrixXd& joints, double fps, Scored* s) {
   }
 }
 
-Scored score_clip(const motion::Clip& motion, const datasets::ClipEntry& truth, const Eigen::VectorXd& betas,
+// joints: protocol_joints of the motion.
+Scored score_clip(const motion::Clip& motion, const motion::RowMatrixXd& joints, const datasets::ClipEntry& truth,
                   const std::vector<double>& audio_beat_times, const body::BodyModel& body,
                   const BenchmarkOptions& o, const EmotionClassifier* classifier) {
   Scored s;
-  const motion::RowMatrixXd joints = protocol_joints(body, betas, motion.poses);
   s.l1 = l1_diversity_clip(joints);
   s.beat = clip_beat_consistency(joints, audio_beat_times, o.beat);
   add_wrist_speed(joints, motion.fps, &s);
@@ -69,13 +70,17 @@ MethodRow evaluate(const std::string& name, const std::vector<datasets::ClipEntr
     }
     return audio;
   };
+  std::optional<io::Audio> carried;
   for (size_t i = 0; i < truth.size(); ++i) {
     const datasets::ClipEntry& e = truth[i];
     const motion::Clip gt = datasets::read_beat2_npz(e.motion);
     const motion::Clip m = motion_of(e);
     if (visit) visit(e, m);
-    const std::vector<double> onsets = audio_beats(speech(e).samples, m.frames(), o.beat);
-    const Scored s = score_clip(m, e, gt.betas, onsets, body, o, classifier);
+    // Clip i's speech was read as clip i-1's mismatched speech: read each wav once.
+    const io::Audio own = carried ? std::move(*carried) : speech(e);
+    carried.reset();
+    const motion::RowMatrixXd joints = protocol_joints(body, gt.betas, m.poses);
+    const Scored s = score_clip(m, joints, e, audio_beats(own.samples, m.frames(), o.beat), body, o, classifier);
     beats.push_back(s.beat);
     l1.push_back(s.l1);
     nlohmann::json c{{"id", e.id}, {"frames", m.frames()}, {"bc", s.beat.score}, {"audio_beats", s.beat.audio_beats},
@@ -83,8 +88,9 @@ MethodRow evaluate(const std::string& name, const std::vector<datasets::ClipEntr
                      {"wrist_speed_m_s", s.wrist_steps ? s.wrist_speed_sum / s.wrist_steps : 0.0}};
     if (truth.size() > 1) {
       const datasets::ClipEntry& other = truth[(i + 1) % truth.size()];
-      const motion::RowMatrixXd joints = protocol_joints(body, gt.betas, m.poses);
-      mismatched.push_back(clip_beat_consistency(joints, audio_beats(speech(other).samples, m.frames(), o.beat), o.beat));
+      io::Audio other_speech = speech(other);
+      mismatched.push_back(clip_beat_consistency(joints, audio_beats(other_speech.samples, m.frames(), o.beat), o.beat));
+      if (i + 1 < truth.size()) carried = std::move(other_speech);
       c["bc_mismatched"] = mismatched.back().score;
       c["mismatched_speech"] = other.id;
     }
