@@ -2,7 +2,7 @@
 add_executable(socialhumanoid socialhumanoid/main.cpp)
 
 sh_tool(JOB data SOURCES data/main.cpp DEPS sh::synthetic sh::datasets sh::io sh::core CLI11::CLI11)
-sh_tool(JOB motion SOURCES motion/main.cpp DEPS sh::datasets sh::body sh::io sh::motion sh::core CLI11::CLI11)
+sh_tool(JOB motion SOURCES motion/main.cpp DEPS sh::synthetic sh::datasets sh::body sh::io sh::motion sh::core CLI11::CLI11)
 sh_tool(JOB mocap SOURCES mocap/main.cpp DEPS sh::mocap sh::datasets sh::body sh::io sh::motion sh::core CLI11::CLI11)
 sh_tool(JOB doctor SOURCES doctor/main.cpp DEPS sh::nn sh::core CLI11::CLI11)
 if(TARGET sh_generate AND TARGET sh_render)

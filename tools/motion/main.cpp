@@ -3,7 +3,10 @@
 //   encode    axis-angle + translation -> the 333-d frame (optionally normalised)
 //   decode    the 333-d frame -> a BEAT2 npz
 //   resample  change the frame rate (slerp rotations, lerp translation)
+//   stats     how clips move (speeds, diversity, holds, strokes), per emotion: to compare a
+//             corpus with real capture
 #include <cstdio>
+#include <map>
 
 #include <CLI/CLI.hpp>
 
@@ -19,13 +22,15 @@
 #include "sh/motion/normalize.h"
 #include "sh/motion/resample.h"
 #include "sh/motion/rotation.h"
+#include "sh/synthetic/measure.h"
 
 namespace {
 
 using sh::motion::RowMatrixXd;
 
 struct Options {
-  std::string motion, body, out, report, stats, frames;
+  std::string motion, body, out, report, stats, frames, dir, split;
+  std::vector<std::string> motions;
   bool flat_hand_mean = false;
   double fps = 50.0;
 };
@@ -116,6 +121,77 @@ int run_resample(const Options& o) {
   return 0;
 }
 
+nlohmann::json stats_json(const sh::synthetic::MotionStats& s) {
+  return {{"frames", s.frames},
+          {"l1_diversity", s.l1_diversity},
+          {"wrist_speed_m_s", s.wrist_speed},
+          {"torso_speed_m_s", s.torso_speed},
+          {"head_speed_m_s", s.head_speed},
+          {"shoulder_speed_m_s", s.shoulder_speed},
+          {"elbow_speed_m_s", s.elbow_speed},
+          {"finger_speed_m_s", s.finger_speed},
+          {"still_fraction", s.still_fraction},
+          {"holds", s.holds},
+          {"hold_median_s", s.hold_median_s},
+          {"strokes_per_s", s.strokes_per_s},
+          {"stroke_period_median_s", s.stroke_period_median_s}};
+}
+
+void print_stats_row(const std::string& name, int clips, const sh::synthetic::MotionStats& s) {
+  std::printf("%-10s %5d %7.1f %9.2f %6.3f %6.3f %6.3f %6.3f %6.3f %6.2f %6.2f %7.2f %7.2f\n", name.c_str(), clips,
+              s.frames / s.fps, s.l1_diversity, s.wrist_speed, s.elbow_speed, s.torso_speed, s.head_speed,
+              s.finger_speed, s.still_fraction, s.hold_median_s, s.strokes_per_s, s.stroke_period_median_s);
+}
+
+// Root-fixed joints (the evaluation protocol's) of each clip, pooled per emotion.
+int run_stats(const Options& o) {
+  sh::Report report("motion stats");
+  std::vector<std::string> files = o.motions;
+  if (!o.dir.empty()) {
+    for (const auto& c : sh::datasets::scan_beat2(o.dir).clips) {
+      if (c.motion.empty() || (!o.split.empty() && c.split != o.split)) continue;
+      files.push_back(c.motion.string());
+    }
+  }
+  if (files.empty()) throw sh::Error(o.dir.empty() ? "stats" : o.dir, "no motion files to measure");
+  const sh::body::BodyModel model = sh::body::load_body(o.body, {});
+  std::map<std::string, std::vector<sh::synthetic::MotionStats>> by_emotion;
+  std::vector<sh::synthetic::MotionStats> all;
+  nlohmann::json clips = nlohmann::json::array();
+  for (const std::string& f : files) {
+    const sh::motion::Clip clip = sh::datasets::read_beat2_npz(f);
+    const RowMatrixXd joints =
+        sh::body::joint_positions(model, clip.betas, clip.poses, RowMatrixXd::Zero(clip.frames(), 3));
+    const sh::synthetic::MotionStats s = sh::synthetic::motion_stats(joints, clip.fps);
+    const std::string emotion = clip.emotion >= 0 ? sh::motion::emotion_name(clip.emotion) : "unknown";
+    by_emotion[emotion].push_back(s);
+    all.push_back(s);
+    nlohmann::json j = stats_json(s);
+    j["motion"] = f;
+    j["emotion"] = emotion;
+    clips.push_back(j);
+  }
+  std::printf("%-10s %5s %7s %9s %6s %6s %6s %6s %6s %6s %6s %7s %7s\n", "emotion", "clips", "s", "diversity",
+              "wrist", "elbow", "torso", "head", "finger", "still", "hold", "strk/s", "period");
+  nlohmann::json pooled;
+  for (const auto& [e, v] : by_emotion) {
+    const auto p = sh::synthetic::pool_stats(v);
+    print_stats_row(e, static_cast<int>(v.size()), p);
+    pooled[e] = stats_json(p);
+  }
+  const auto p = sh::synthetic::pool_stats(all);
+  print_stats_row("all", static_cast<int>(all.size()), p);
+  pooled["all"] = stats_json(p);
+  std::printf("(speeds m/s; still: fraction of frames with both wrists below %.2f m/s; hold: median still run of "
+              "at least %.1f s; strokes per s and the median period between one wrist's strokes; body %s)\n",
+              sh::synthetic::kStillSpeed, sh::synthetic::kMinHold, model.name.c_str());
+  report.inputs()["body"] = model.name;
+  report.metrics()["emotions"] = pooled;
+  report.metrics()["clips"] = clips;
+  if (!o.report.empty()) report.write(o.report);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -145,11 +221,19 @@ int main(int argc, char** argv) {
   resample->add_option("--fps", o.fps, "target frame rate")->required();
   resample->add_option("--out", o.out, "output BEAT2 npz")->required();
 
+  auto* stats = app.add_subcommand("stats", "how clips move, per emotion (speeds, diversity, holds, strokes)");
+  stats->add_option("--motion", o.motions, "BEAT2 npz files");
+  stats->add_option("--dir", o.dir, "a BEAT2-layout folder (all its motion files, or --split's)");
+  stats->add_option("--split", o.split, "with --dir: train, val, test or additional");
+  stats->add_option("--body", o.body, "SMPL-X model npz (default: the built-in stand-in)");
+  stats->add_option("--report", o.report, "JSON report (per emotion and per clip)");
+
   CLI11_PARSE(app, argc, argv);
   return sh::run_tool("socialhumanoid-motion", [&] {
     if (fk->parsed()) return run_fk(o);
     if (encode->parsed()) return run_encode(o);
     if (decode->parsed()) return run_decode(o);
+    if (stats->parsed()) return run_stats(o);
     return run_resample(o);
   });
 }

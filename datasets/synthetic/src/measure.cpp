@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <initializer_list>
 
 #include <Eigen/Geometry>
 
@@ -110,6 +111,100 @@ PoseRanges pose_ranges(const motion::RowMatrixXd& poses, double fps) {
     }
   }
   return r;
+}
+
+namespace {
+
+double mean_speed(const motion::RowMatrixXd& joints, std::initializer_list<int> group, double fps) {
+  double sum = 0;
+  Eigen::Index n = 0;
+  for (Eigen::Index t = 1; t < joints.rows(); ++t) {
+    for (int j : group) sum += (joints.row(t).segment<3>(3 * j) - joints.row(t - 1).segment<3>(3 * j)).norm();
+    n += static_cast<Eigen::Index>(group.size());
+  }
+  return n > 0 ? sum * fps / static_cast<double>(n) : 0.0;
+}
+
+}  // namespace
+
+MotionStats motion_stats(const motion::RowMatrixXd& joints, double fps) {
+  MotionStats s;
+  s.frames = static_cast<int>(joints.rows());
+  s.fps = fps;
+  if (s.frames < 3) return s;
+  const Eigen::RowVectorXd mean = joints.colwise().mean();
+  s.l1_diversity = (joints.rowwise() - mean).cwiseAbs().sum() / s.frames;
+  s.wrist_speed = mean_speed(joints, {20, 21}, fps);
+  s.torso_speed = mean_speed(joints, {3, 6, 9}, fps);
+  s.head_speed = mean_speed(joints, {12, 15}, fps);
+  s.shoulder_speed = mean_speed(joints, {13, 14, 16, 17}, fps);
+  s.elbow_speed = mean_speed(joints, {18, 19}, fps);
+  {
+    double sum = 0;
+    for (Eigen::Index t = 1; t < joints.rows(); ++t) {
+      for (int j = 25; j < 55; ++j) sum += (joints.row(t).segment<3>(3 * j) - joints.row(t - 1).segment<3>(3 * j)).norm();
+    }
+    s.finger_speed = sum * fps / (30.0 * static_cast<double>(joints.rows() - 1));
+  }
+  const std::vector<double> left = joint_speed(joints, 20, fps), right = joint_speed(joints, 21, fps);
+  std::vector<double> holds;
+  int still = 0, run = 0;
+  const int min_run = static_cast<int>(std::ceil(kMinHold * fps));
+  for (int t = 0; t <= s.frames; ++t) {
+    const bool is_still = t < s.frames && std::max(left[t], right[t]) < kStillSpeed;
+    still += is_still;
+    if (is_still) {
+      ++run;
+      continue;
+    }
+    if (run >= min_run) holds.push_back(run / fps);
+    run = 0;
+  }
+  s.still_fraction = static_cast<double>(still) / s.frames;
+  s.holds = static_cast<int>(holds.size());
+  s.hold_median_s = holds.empty() ? 0.0 : median(holds);
+  std::vector<double> periods;
+  int strokes = 0;
+  for (const std::vector<double>* v : {&left, &right}) {
+    const std::vector<double> st = detect_strokes(*v, fps);
+    strokes += static_cast<int>(st.size());
+    for (size_t k = 1; k < st.size(); ++k) periods.push_back(st[k] - st[k - 1]);
+  }
+  s.strokes_per_s = strokes * fps / s.frames;
+  s.stroke_period_median_s = periods.empty() ? 0.0 : median(periods);
+  return s;
+}
+
+MotionStats pool_stats(const std::vector<MotionStats>& clips) {
+  MotionStats p;
+  double w = 0;
+  std::vector<double> hold_medians, period_medians;
+  for (const MotionStats& c : clips) {
+    const double f = c.frames;
+    w += f;
+    p.frames += c.frames;
+    p.fps = c.fps;
+    p.l1_diversity += f * c.l1_diversity;
+    p.wrist_speed += f * c.wrist_speed;
+    p.torso_speed += f * c.torso_speed;
+    p.head_speed += f * c.head_speed;
+    p.shoulder_speed += f * c.shoulder_speed;
+    p.elbow_speed += f * c.elbow_speed;
+    p.finger_speed += f * c.finger_speed;
+    p.still_fraction += f * c.still_fraction;
+    p.strokes_per_s += f * c.strokes_per_s;
+    p.holds += c.holds;
+    if (c.holds > 0) hold_medians.push_back(c.hold_median_s);
+    if (c.stroke_period_median_s > 0) period_medians.push_back(c.stroke_period_median_s);
+  }
+  if (w <= 0) return p;
+  for (double* x : {&p.l1_diversity, &p.wrist_speed, &p.torso_speed, &p.head_speed, &p.shoulder_speed,
+                    &p.elbow_speed, &p.finger_speed, &p.still_fraction, &p.strokes_per_s}) {
+    *x /= w;
+  }
+  p.hold_median_s = hold_medians.empty() ? 0.0 : median(hold_medians);
+  p.stroke_period_median_s = period_medians.empty() ? 0.0 : median(period_medians);
+  return p;
 }
 
 }  // namespace sh::synthetic

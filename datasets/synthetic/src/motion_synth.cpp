@@ -62,6 +62,7 @@ void set_joint(Eigen::VectorXd& pose, int j, const Mat3& R) { pose.segment<3>(3 
 struct Unit {
   std::vector<double> hits, lifts, loops;
   std::vector<Vec3> points;
+  std::vector<Eigen::Vector2d> palms;  // per hit: the palm's (twist, flexion) offset, rad
   double prep = 0.5, retract = 0.8;
 };
 
@@ -69,10 +70,14 @@ struct ArmPlan {
   std::vector<Unit> units;
   Vec3 rest_base = Vec3::Zero();
   SmoothNoise drift[3];
-  double drift_amp = 0.012;
-  Vec3 rest(double t) const {
-    return rest_base + drift_amp * Vec3(drift[0](t), drift[1](t), drift[2](t));
-  }
+  // The hands are never quite still, at rest or holding in gesture space (2_scott_0_1_1's
+  // wrists are below 0.1 m/s in 2 % of its frames).
+  double drift_amp = 0.075;
+  Vec3 drift_at(double t) const { return drift_amp * Vec3(drift[0](t), drift[1](t), drift[2](t)); }
+  // Half as much in gesture space, where a larger wander would carry a loop's top near the
+  // shoulder (the IK's closest reach).
+  Vec3 gesture_drift(double t) const { return 0.5 * drift_at(t); }
+  Vec3 rest(double t) const { return rest_base + drift_at(t); }
 };
 
 // The wrist target at time t as a world-frame offset from the shoulder, and how engaged in
@@ -80,10 +85,13 @@ struct ArmPlan {
 // (gesture space moves with the torso); rest points in the upright frame (the root's yaw only):
 // resting hands hang under the shoulders whatever the torso does, so a slumped torso does not
 // push them into the belly.
-Vec3 arm_target(const ArmPlan& plan, double t, const Mat3& chest, const Mat3& upright, double* engagement) {
+// palm: the palm's (twist, flexion) offset of the current hits, blended like the points.
+Vec3 arm_target(const ArmPlan& plan, double t, const Mat3& chest, const Mat3& upright, double* engagement,
+                Eigen::Vector2d* palm) {
   const Vec3 up = chest.col(1), fwd = chest.col(2);
   auto rest = [&] { return Vec3(upright * plan.rest(t)); };
   *engagement = 0;
+  palm->setZero();
   for (const Unit& u : plan.units) {
     const double t0 = u.hits.front() - u.prep, t1 = u.hits.back() + u.retract;
     if (t < t0) break;
@@ -91,21 +99,28 @@ Vec3 arm_target(const ArmPlan& plan, double t, const Mat3& chest, const Mat3& up
     if (t <= u.hits.front()) {
       const double s = hit_warp((t - t0) / u.prep);
       *engagement = s;
-      return (1 - s) * rest() + s * (chest * u.points.front()) + 0.7 * u.lifts.front() * std::sin(kPi * s) * up;
+      *palm = s * u.palms.front();
+      return (1 - s) * rest() + s * (chest * u.points.front() + plan.gesture_drift(t)) +
+             0.7 * u.lifts.front() * std::sin(kPi * s) * up;
     }
     if (t >= u.hits.back()) {
       const double s = settle_warp((t - u.hits.back()) / u.retract);
       *engagement = 1 - s;
-      return (1 - s) * (chest * u.points.back()) + s * rest();
+      *palm = (1 - s) * u.palms.back();
+      return (1 - s) * (chest * u.points.back() + plan.gesture_drift(t)) + s * rest();
     }
     *engagement = 1;
     const size_t k = static_cast<size_t>(std::upper_bound(u.hits.begin(), u.hits.end(), t) - u.hits.begin());
     // hits[k-1] <= t < hits[k]
     const double L = u.loops[k];
     const double start = u.hits[k] - L;
-    if (t < start) return chest * u.points[k - 1];
+    if (t < start) {
+      *palm = u.palms[k - 1];
+      return chest * u.points[k - 1] + plan.gesture_drift(t);
+    }
     const double s = hit_warp((t - start) / L);
-    return chest * ((1 - s) * u.points[k - 1] + s * u.points[k]) +
+    *palm = (1 - s) * u.palms[k - 1] + s * u.palms[k];
+    return chest * ((1 - s) * u.points[k - 1] + s * u.points[k]) + plan.gesture_drift(t) +
            u.lifts[k] * (std::sin(kPi * s) * up + 0.3 * std::sin(2 * kPi * s) * fwd);
   }
   return rest();
@@ -184,12 +199,12 @@ ArmRig make_rig(const motion::RowMatrixXd& J, bool left) {
 // its axis, the arm 0.04 m thick).
 struct TorsoAxis {
   Vec3 a, b;
-  // Distance from the axis and the direction away from it (perpendicular), if p is within the
-  // axis' height; distance +inf otherwise.
+  // Distance from the segment (a capsule: beyond its ends, from the end point) and the
+  // direction away from it. Continuous everywhere, so that an elbow passing the neck's height
+  // is not suddenly free of the torso (or suddenly pushed off it) from one frame to the next.
   double distance(const Vec3& p, Vec3* away = nullptr) const {
     const Vec3 ax = b - a;
-    const double s = (p - a).dot(ax) / ax.squaredNorm();
-    if (s < 0 || s > 1) return 1e9;
+    const double s = std::clamp((p - a).dot(ax) / ax.squaredNorm(), 0.0, 1.0);
     const Vec3 d = p - (a + s * ax);
     if (away) *away = d.norm() > 1e-9 ? Vec3(d.normalized()) : Vec3(0, 0, 1);
     return d.norm();
@@ -204,8 +219,28 @@ constexpr double kClearance = 0.145;
 // moves only with the pelvis (0.08 m below it): a beat there would need the pelvis to rock by
 // several degrees per stroke, so it gets none.
 constexpr double kTrunkHitSpeed = 0.45;
+// A loop of lift A over L seconds peaks near 4.7 A / L m/s: lifts are capped at this many
+// metres per second of loop, so no stroke is faster than about 1.9 m/s (real speakers' hands
+// reach 2.5 m/s; 2_scott_0_1_1's do).
+constexpr double kLiftPerLoopSecond = 0.4;
+// Retractions take this many stroke times, within [min, max] s: the hands drop back to rest
+// quickly, as the real clip's do, so that a pause of a second or more is a return to rest.
+constexpr double kRetractPerStroke = 1.6;
+constexpr double kRetractMin = 0.8;
+// Preparations from rest take at least this long: a hand raised half a metre from the side in
+// less would pass 2.5 m/s (the real clip's fastest).
+constexpr double kPrepMin = 0.45;
+// Gesture points (right-arm convention: x toward the midline, y up, z forward, from the
+// shoulder) stay in this box: far enough in front and to the side that the two-bone IK never
+// folds the arm into the torso (a target low, close and across the belly flips the elbow).
+const Vec3 kGestureSpaceLo(-0.45, -0.42, 0.22);
+const Vec3 kGestureSpaceHi(0.08, -0.08, 0.44);
+constexpr double kHandTop = 0.06;     // m above the shoulder, in the chest frame
+constexpr double kTravelPerLoopSecond = 0.85;  // m/s: min-jerk travel peaks at 1.875 x its mean
+constexpr double kHandInward = 0.06;  // m from the shoulder toward the midline
+constexpr double kRetractMax = 1.2;
 constexpr double kHandHitSpeed = 0.07;
-constexpr double kShoulderLift = 0.04;
+constexpr double kShoulderLift = 0.06;
 
 void solve_arm(const ArmRig& r, const Mat3& collar_rot, const Vec3& shoulder, Vec3 target, const Vec3& pole,
                const TorsoAxis& torso, Eigen::VectorXd& pose) {
@@ -214,11 +249,17 @@ void solve_arm(const ArmRig& r, const Mat3& collar_rot, const Vec3& shoulder, Ve
   if (dt < kClearance) target += (kClearance - dt) * away;  // wrist targets never inside the torso
   Vec3 dvec = target - shoulder;
   double d = dvec.norm();
-  const double d_max = 0.985 * (r.l1 + r.l2);
-  // At most 143 degrees of elbow flexion (interior angle >= 0.64 rad).
-  const double d_min = std::sqrt(r.l1 * r.l1 + r.l2 * r.l2 - 2 * r.l1 * r.l2 * std::cos(0.64));
+  // At most 94 % of the full reach, approached smoothly from 80 %: near full extension a small
+  // change of distance takes a large turn of the elbow, and a hard stop there would spin and
+  // then halt it within a frame (over 15 rad/s in a fast stroke).
+  const double d_max = 0.94 * (r.l1 + r.l2), d_knee = 0.80 * (r.l1 + r.l2);
+  // The wrist at least half the arm's length from the shoulder (elbow flexion at most about
+  // 120 degrees): the upper arm's direction turns at the hand's speed over that distance, and
+  // a hand passing close to its shoulder would spin the shoulder over 15 rad/s.
+  const double d_min = 0.5 * (r.l1 + r.l2);
   const Vec3 u = d > 1e-9 ? Vec3(dvec / d) : Vec3(0, -1, 0);
-  d = std::clamp(d, d_min, d_max);
+  if (d > d_knee) d = d_knee + (d_max - d_knee) * std::tanh((d - d_knee) / (d_max - d_knee));
+  d = std::max(d, d_min);
   Vec3 p = pole - pole.dot(u) * u;
   if (p.norm() < 1e-6) p = Vec3(0, 0, -1) - Vec3(0, 0, -1).dot(u) * u;
   p.normalize();
@@ -278,8 +319,8 @@ void set_hand(Eigen::VectorXd& pose, int base, bool left, double curl, double sp
 Vec3 rest_offset(RestKind kind, bool dominant) {
   switch (kind) {
     case RestKind::kSides: return {-0.05, -0.44, 0.07};
-    case RestKind::kClasped: return {0.12, -0.32, 0.27};
-    case RestKind::kHandOnWrist: return dominant ? Vec3(0.15, -0.33, 0.27) : Vec3(0.09, -0.37, 0.25);
+    case RestKind::kClasped: return {0.12, -0.40, 0.22};
+    case RestKind::kHandOnWrist: return dominant ? Vec3(0.15, -0.41, 0.22) : Vec3(0.09, -0.45, 0.20);
   }
   return {-0.05, -0.44, 0.07};
 }
@@ -325,14 +366,14 @@ MotionOutput synthesize_motion(const MotionInput& in) {
 
   // ---- gesture units ----
   const int dominant = spk.handedness > 0 ? 1 : 0;  // arm index
-  const double prep_max = std::clamp(st.stroke_time_s * 1.2, 0.3, 1.0);
-  const double retract_max = std::clamp(2.2 * st.stroke_time_s, 0.9, 1.6);
+  const double prep_max = std::clamp(st.stroke_time_s * 1.2, kPrepMin, 1.0);
+  const double retract_max = std::clamp(kRetractPerStroke * st.stroke_time_s, kRetractMin, kRetractMax);
   const double unit_gap = prep_max + retract_max + 0.25;
   ArmPlan plans[2];
   for (int a = 0; a < 2; ++a) {
     const bool left = a == 0;
     plans[a].rest_base = scale * mirror_for(left, rest_offset(spk.rest, a == dominant) + spk.rest_offset);
-    for (auto& n : plans[a].drift) n = SmoothNoise(rng, 0.05, 0.25);
+    for (auto& n : plans[a].drift) n = SmoothNoise(rng, 0.1, 0.35);
   }
   std::vector<Stroke> strokes;
   std::vector<Unit> clock_units;  // the units' hits and times, for the body's beat clock
@@ -342,9 +383,9 @@ MotionOutput synthesize_motion(const MotionInput& in) {
     while (j < hits.size() && hits[j] - hits[j - 1] <= unit_gap) ++j;
     const bool both = rng.chance(st.two_hand_prob);
     Unit u;
-    u.prep = std::min(std::clamp(st.stroke_time_s * rng.uniform(0.9, 1.2), 0.3, 1.0), hits[i] - 0.1);
-    u.retract = std::clamp(2.2 * st.stroke_time_s * rng.uniform(0.85, 1.0), 0.9, 1.6);
-    const Vec3 unit_shift(rng.uniform(-0.04, 0.04), rng.uniform(-0.03, 0.03), rng.uniform(-0.03, 0.03));
+    u.prep = std::min(std::clamp(st.stroke_time_s * rng.uniform(0.9, 1.2), kPrepMin, 1.0), hits[i] - 0.1);
+    u.retract = std::clamp(kRetractPerStroke * st.stroke_time_s * rng.uniform(0.85, 1.0), kRetractMin, kRetractMax);
+    const Vec3 unit_shift(rng.uniform(-0.10, 0.10), rng.uniform(-0.08, 0.08), rng.uniform(-0.06, 0.06));
     std::vector<Vec3> base_points;  // right-arm convention
     for (size_t k = i; k < j; ++k) {
       u.hits.push_back(hits[k]);
@@ -355,13 +396,29 @@ MotionOutput synthesize_motion(const MotionInput& in) {
       }
       u.loops.push_back(L);
       const double lift_time = k > i ? L : u.prep;
-      // A loop of lift A over L seconds peaks near 4.7 A / L m/s: cap the lift so no stroke is
-      // faster than about 1.4 m/s (vigorous human beats reach 1-2 m/s) and no elbow turns
-      // faster than about 15 rad/s.
       const double lift = scale * st.amplitude * spk.amplitude_scale * rng.uniform(0.7, 1.3);
-      u.lifts.push_back(std::min(lift, 0.3 * lift_time));
-      const Vec3 jitter(rng.uniform(-0.02, 0.02), rng.uniform(-0.015, 0.015), rng.uniform(-0.015, 0.015));
-      base_points.push_back(st.hold + (unit_shift + jitter) * std::min(1.5, amp_ratio) * spk.amplitude_scale);
+      // Each hit lands somewhere else in gesture space (the emotion's travel: across, up and
+      // down, in and out), and the palm turns from one hit to the next: real speakers' hands
+      // rarely beat twice at one place (docs/synthetic-corpus.md, "against real capture").
+      const Vec3 jitter = st.travel * Vec3(rng.uniform(-1.3, 1.3), rng.uniform(-1, 1), rng.uniform(-0.6, 0.6));
+      Vec3 point = (st.hold + unit_shift * std::min(1.5, amp_ratio) * spk.amplitude_scale +
+                          jitter * spk.amplitude_scale)
+                             .cwiseMax(kGestureSpaceLo)
+                             .cwiseMin(kGestureSpaceHi);
+      // The loop into this hit rises by its lift above the higher of its two points: capped so
+      // that the hand stays below kHandTop, away from the face, where the folded arm's elbow
+      // would have to swing around the torso.
+      // The hand travels from the last hit's point to this one within the loop: at most
+      // kTravelPerLoopSecond x the loop time, so that no travel is faster than about 1.6 m/s.
+      if (k > i) {
+        const Vec3 step = point - base_points.back();
+        const double limit = kTravelPerLoopSecond * L;
+        if (step.norm() > limit) point = base_points.back() + step * (limit / step.norm());
+      }
+      const double top = std::max(point.y(), k > i ? base_points.back().y() : point.y());
+      u.lifts.push_back(std::min({lift, kLiftPerLoopSecond * lift_time, scale * std::max(0.0, kHandTop - top)}));
+      base_points.push_back(point);
+      u.palms.emplace_back(st.palm_swing * rng.uniform(-1, 1), 0.8 * st.palm_swing * rng.uniform(-1, 1));
       strokes.push_back({hits[k], both ? 0 : (dominant == 1 ? 1 : -1), hits[k]});
     }
     for (int a = 0; a < 2; ++a) {
@@ -412,7 +469,7 @@ MotionOutput synthesize_motion(const MotionInput& in) {
                            rng.uniform(0.9, 1.1);
   const double breath_phase = rng.uniform(0, 2 * kPi);
   SmoothNoise head_yaw(rng, 0.1, 0.4), head_pitch(rng, 0.1, 0.5), head_roll(rng, 0.05, 0.3),
-      spine_yaw(rng, 0.05, 0.25), spine_pitch(rng, 0.05, 0.2), root_yaw(rng, 0.03, 0.15),
+      spine_yaw(rng, 0.05, 0.25), spine_pitch(rng, 0.05, 0.2), root_yaw(rng, 0.03, 0.15), spine_roll(rng, 0.05, 0.2),
       sway_x(rng, 0.04, 0.15), sway_z(rng, 0.03, 0.12), curl_noise(rng, 0.1, 0.4);
   struct Shift {
     double t, from, to;
@@ -495,17 +552,19 @@ MotionOutput synthesize_motion(const MotionInput& in) {
     const double yaw = 0.025 * root_yaw(t);
     const Mat3 R0 = ry(yaw);
     set_joint(pose, kPelvis, R0);
-    const double dx = weight_shift(t) + 0.006 * sway_x(t);
-    const double phi = std::asin(std::clamp(-dx / leg_len, -0.3, 0.3));
+    // The forward-back sway likewise: the legs lean back as the pelvis moves forward.
+    const double dx = weight_shift(t) + 0.006 * sway_x(t), dz = 0.006 * sway_z(t);
+    const double theta = std::asin(std::clamp(dz / leg_len, -0.3, 0.3));
+    const double phi = std::asin(std::clamp(-dx / (leg_len * std::cos(theta)), -0.3, 0.3));
     for (int leg = 0; leg < 2; ++leg) {
       const double side = leg == 0 ? 1.0 : -1.0;
-      const Mat3 G = rz(phi + side * spk.stance);
+      const Mat3 G = rz(phi + side * spk.stance) * rx(theta);
       set_joint(pose, leg == 0 ? kLHip : kRHip, R0.transpose() * G);
       set_joint(pose, leg == 0 ? kLAnkle : kRAnkle, G.transpose());
     }
     out.trans(f, 0) = dx;
-    out.trans(f, 1) = y0 - leg_len * (1 - std::cos(phi));
-    out.trans(f, 2) = 0.006 * sway_z(t);
+    out.trans(f, 1) = y0 - leg_len * (1 - std::cos(phi) * std::cos(theta));
+    out.trans(f, 2) = dz;
 
     // Torso: emotion posture + personal lean + breathing + a small bounce on strokes, and the
     // sway coupled to the strokes: forward on every hit (pitch, at rest there) while swaying
@@ -519,9 +578,12 @@ MotionOutput synthesize_motion(const MotionInput& in) {
     const double sway_a = std::min(1.7 * kTrunkHitSpeed / bp.unit_rate, 0.09);
     const double sway_pitch = bp.engagement * sway_a * std::cos(bp.phase);
     const double sway_roll = bp.engagement * std::min(sway_b, 0.7 * sway_a) * std::sin(bp.phase);
-    const double pitch = posture_pitch - 0.012 * br + 0.015 * bump * amp_ratio + 0.01 * spine_pitch(t);
-    const double tyaw = st.spine_yaw + 0.03 * spine_yaw(t) * (0.5 + sp);
-    const double roll = st.spine_roll;
+    const double pitch = posture_pitch - 0.012 * br + 0.015 * bump * amp_ratio + 0.04 * spine_pitch(t);
+    // The posture wanders (leaning in, turning to one side) as a speaker's does: every joint
+    // above the waist moves with it, the largest share of the real clip's diversity outside
+    // the hands.
+    const double tyaw = st.spine_yaw + 0.08 * spine_yaw(t) * (0.5 + sp);
+    const double roll = st.spine_roll + 0.03 * spine_roll(t);
     const double w[3] = {0.35, 0.35, 0.30};
     // The sway bends low in the spine (spine1 most), so the spine2 joint above it moves too.
     const double sw[3] = {0.60, 0.25, 0.15};
@@ -529,8 +591,8 @@ MotionOutput synthesize_motion(const MotionInput& in) {
     for (int k = 0; k < 3; ++k) {
       set_joint(pose, spine[k], ypr(pitch * w[k] + sway_pitch * sw[k], tyaw * w[k], roll * w[k] + sway_roll * sw[k]));
     }
-    const double hp = st.head_pitch + st.nod * bump + 0.02 * head_pitch(t) - 0.3 * posture_pitch * 0.5;
-    const double hyaw = 0.05 * head_yaw(t) * (0.5 + sp) - 0.5 * st.spine_yaw;
+    const double hp = st.head_pitch + st.nod * bump + 0.04 * head_pitch(t) - 0.3 * posture_pitch * 0.5;
+    const double hyaw = 0.10 * head_yaw(t) * (0.5 + sp) - 0.5 * st.spine_yaw;
     const double hroll = st.head_roll + spk.head_tilt + 0.02 * head_roll(t);
     set_joint(pose, kNeck, ypr(0.4 * hp, 0.4 * hyaw, 0.4 * hroll));
     set_joint(pose, kHead, ypr(0.6 * hp, 0.6 * hyaw, 0.6 * hroll));
@@ -546,20 +608,32 @@ MotionOutput synthesize_motion(const MotionInput& in) {
     for (int a = 0; a < 2; ++a) {
       const ArmRig& r = rigs[a];
       double e = 0;
-      Vec3 offset = arm_target(plans[a], t, chest, R0, &e);
+      Eigen::Vector2d palm;
+      Vec3 offset = arm_target(plans[a], t, chest, R0, &e, &palm);
       // The hand sweeps sideways through every hit, with the torso's sway: it slows down on
       // the hit instead of stopping.
       if (bp.rate > 0) offset -= e * bp.engagement * (kHandHitSpeed / bp.rate) * std::sin(bp.phase) * Vec3(chest.col(0));
+      {  // Never across the face: at most kHandInward toward the midline and kHandTop up (drift,
+         // sweep and loops included), where the folded arm's elbow would swing over the torso.
+        Vec3 c = chest.transpose() * offset;
+        const double inward = -r.side * c.x();
+        if (inward > scale * kHandInward) c.x() = -r.side * scale * kHandInward;
+        c.y() = std::min(c.y(), scale * kHandTop);
+        offset = chest * c;
+      }
       const Vec3 shoulder = state.joints.row(r.shoulder).transpose();
-      // Elbows point out and back, a little down: far from the arm's line (a hanging arm
-      // points down; a pole along it would spin the upper arm) and away from the torso.
-      const Vec3 pole = chest * Vec3(1.0 * r.side, -0.4, -0.8).normalized();
+      // Elbows point out, down and back: far from the arm's line (a hanging arm points down;
+      // a pole along it would spin the upper arm) and away from the torso. The pole leans
+      // down as much as out, so that a hand raised in front of the shoulder (a pole's
+      // perpendicular there turns upward when the pole leans back) keeps its elbow down
+      // instead of swinging it over the shoulder.
+      const Vec3 pole = chest * Vec3(1.0 * r.side, -0.8, -0.5).normalized();
       const TorsoAxis torso{state.joints.row(kPelvis).transpose(), state.joints.row(kNeck).transpose()};
       solve_arm(r, state.global_rot[r.collar], shoulder, shoulder + offset, pole, torso, pose);
       const bool left = a == 0;
       const double flex_sign = left ? 1.0 : -1.0;  // extension: +z left, -z right
-      const double ext = e * st.wrist_extension + (1 - e) * -0.12;
-      set_joint(pose, r.wrist, rx(e * st.wrist_twist) * rz(flex_sign * ext));
+      const double ext = e * st.wrist_extension + (1 - e) * -0.12 + palm.y();
+      set_joint(pose, r.wrist, rx(e * st.wrist_twist + palm.x()) * rz(flex_sign * ext));
       // Resting hands keep part of the emotion's hand shape (tense, fisted, open), so a clip
       // with few gestures still shows its emotion in the hands.
       const double rest_curl = 0.35 + 0.6 * (st.finger_curl - 0.35);

@@ -54,6 +54,8 @@ struct EmotionStyle {
   double wrist_extension = 0.0; // rad, + = palm pushed outward (bent back), - = flexed
   double nod = 0.05;            // head nod on strokes, rad
   double stroke_time_s = 0.5;   // duration of a preparation / loop when not limited by the gap
+  double travel = 0.05;         // m: how far apart in gesture space a unit's hits land
+  double palm_swing = 0.2;      // rad: how much the palm turns from one hit to the next
 };
 // The 8 BEAT2 emotions; throws std::out_of_range outside 0..7.
 const EmotionStyle& emotion_style(int emotion);

@@ -51,4 +51,31 @@ struct PoseRanges {
 };
 PoseRanges pose_ranges(const motion::RowMatrixXd& poses, double fps);
 
+// How a clip moves, for comparing the corpus with real capture (docs/synthetic-corpus.md).
+// joints: T x 165 root-fixed positions (the evaluation protocol's: FK without translation).
+// Speeds are mean magnitudes of forward differences, in m/s.
+struct MotionStats {
+  int frames = 0;
+  double fps = 30.0;
+  double l1_diversity = 0;  // mean over frames of sum |x - clip mean| (sh::eval's formula)
+  double wrist_speed = 0;   // the mean of the two wrists (20, 21)
+  // Mean speeds of joint groups: torso (spine1-3), head (neck, head), shoulders (collars and
+  // shoulders), elbows, fingers (25-54).
+  double torso_speed = 0, head_speed = 0, shoulder_speed = 0, elbow_speed = 0, finger_speed = 0;
+  // Stillness: frames where both wrists are slower than kStillSpeed; holds are runs of such
+  // frames lasting at least kMinHold seconds (count and median length).
+  double still_fraction = 0;
+  int holds = 0;
+  double hold_median_s = 0;
+  // Strokes (detect_strokes on each wrist): their rate, and the median time between
+  // consecutive strokes of one wrist (stroke period).
+  double strokes_per_s = 0;
+  double stroke_period_median_s = 0;
+};
+constexpr double kStillSpeed = 0.10;
+constexpr double kMinHold = 0.2;
+MotionStats motion_stats(const motion::RowMatrixXd& joints, double fps);
+// Frame-weighted mean of several clips' statistics (medians: of the clips' medians).
+MotionStats pool_stats(const std::vector<MotionStats>& clips);
+
 }  // namespace sh::synthetic
