@@ -19,6 +19,7 @@
 #include "sh/core/error.h"
 #include "sh/core/files.h"
 #include "sh/datasets/beat2.h"
+#include "sh/eval/diversity.h"
 #include "sh/io/wav.h"
 #include "sh/synthetic/corpus.h"
 #include "sh/synthetic/measure.h"
@@ -358,6 +359,37 @@ TEST(SyntheticMeasure, DetectsStrokesAndClearance) {
   const auto c = syn::torso_clearance(j);
   EXPECT_EQ(c.joint, 21);
   EXPECT_NEAR(c.distance, 0.05, 1e-12);
+}
+
+TEST(SyntheticMeasure, MotionStatsOfAKnownMovement) {
+  // 3 s at 30 fps: the left wrist (and its hand) moves along x at 0.6 m/s for the first 1.5 s,
+  // then stops; everything else is still.
+  const int T = 90;
+  sh::motion::RowMatrixXd j = sh::motion::RowMatrixXd::Zero(T, 165);
+  for (int t = 0; t < T; ++t) {
+    const double x = 0.6 * std::min(t, 45) / 30.0;
+    j(t, 3 * 20) = x;
+    for (int k = 25; k < 40; ++k) j(t, 3 * k) = x;
+  }
+  const syn::MotionStats s = syn::motion_stats(j, 30.0);
+  EXPECT_EQ(s.frames, T);
+  EXPECT_NEAR(s.wrist_speed, 0.5 * 0.6 * 45.0 / 89.0, 1e-9);      // mean of the two wrists
+  EXPECT_NEAR(s.finger_speed, 0.5 * 0.6 * 45.0 / 89.0, 1e-9);     // 15 of the 30 finger joints
+  EXPECT_DOUBLE_EQ(s.elbow_speed, 0.0);
+  // Frames 45.. are still (central differences: frame 45 still sees the last step).
+  EXPECT_NEAR(s.still_fraction, 44.0 / 90.0, 1e-12);
+  EXPECT_EQ(s.holds, 1);
+  EXPECT_NEAR(s.hold_median_s, 44.0 / 30.0, 1e-12);
+  EXPECT_EQ(s.strokes_per_s, 0.0);  // no speed minimum after a peak: the hand stops and stays
+  // The evaluation's L1 diversity of the same joints.
+  EXPECT_NEAR(s.l1_diversity, sh::eval::l1_diversity({sh::eval::l1_diversity_clip(j)}), 1e-9);
+  EXPECT_GT(s.l1_diversity, 0.0);
+  // Pooling weighs clips by their frames.
+  const syn::MotionStats still = syn::motion_stats(sh::motion::RowMatrixXd::Zero(30, 165), 30.0);
+  const syn::MotionStats p = syn::pool_stats({s, still});
+  EXPECT_EQ(p.frames, 120);
+  EXPECT_NEAR(p.wrist_speed, s.wrist_speed * 90.0 / 120.0, 1e-12);
+  EXPECT_NEAR(p.still_fraction, (44.0 + 30.0) / 120.0, 1e-12);
 }
 
 TEST(SyntheticStyles, SpeakersAndTemplates) {

@@ -33,6 +33,7 @@ struct Options {
   std::vector<std::string> motions;
   bool flat_hand_mean = false;
   double fps = 50.0;
+  double window_s = 0.0;
 };
 
 int run_fk(const Options& o) {
@@ -162,16 +163,25 @@ int run_stats(const Options& o) {
     const sh::motion::Clip clip = sh::datasets::read_beat2_npz(f);
     const RowMatrixXd joints =
         sh::body::joint_positions(model, clip.betas, clip.poses, RowMatrixXd::Zero(clip.frames(), 3));
-    const sh::synthetic::MotionStats s = sh::synthetic::motion_stats(joints, clip.fps);
     const std::string emotion = clip.emotion >= 0 ? sh::motion::emotion_name(clip.emotion) : "unknown";
-    by_emotion[emotion].push_back(s);
-    all.push_back(s);
-    nlohmann::json j = stats_json(s);
-    j["motion"] = f;
-    j["emotion"] = emotion;
-    clips.push_back(j);
+    // --window-seconds: consecutive pieces of that length, each measured as a clip (diversity
+    // grows with clip length: compare clips of one length).
+    const int n = o.window_s > 0 ? static_cast<int>(std::lround(o.window_s * clip.fps)) : clip.frames();
+    if (n < 3) throw sh::Error("--window-seconds", "must cover at least 3 frames");
+    for (int a = 0; a + n <= clip.frames(); a += n) {
+      const sh::synthetic::MotionStats s = sh::synthetic::motion_stats(joints.middleRows(a, n), clip.fps);
+      by_emotion[emotion].push_back(s);
+      all.push_back(s);
+      nlohmann::json j = stats_json(s);
+      j["motion"] = f;
+      j["emotion"] = emotion;
+      j["first_frame"] = a;
+      clips.push_back(j);
+    }
   }
-  std::printf("%-10s %5s %7s %9s %6s %6s %6s %6s %6s %6s %6s %7s %7s\n", "emotion", "clips", "s", "diversity",
+  if (all.empty()) throw sh::Error("--window-seconds", "longer than every clip");
+  std::printf("%-10s %5s %7s %9s %6s %6s %6s %6s %6s %6s %6s %7s %7s\n", "emotion",
+              o.window_s > 0 ? "pieces" : "clips", "s", "diversity",
               "wrist", "elbow", "torso", "head", "finger", "still", "hold", "strk/s", "period");
   nlohmann::json pooled;
   for (const auto& [e, v] : by_emotion) {
@@ -226,6 +236,7 @@ int main(int argc, char** argv) {
   stats->add_option("--dir", o.dir, "a BEAT2-layout folder (all its motion files, or --split's)");
   stats->add_option("--split", o.split, "with --dir: train, val, test or additional");
   stats->add_option("--body", o.body, "SMPL-X model npz (default: the built-in stand-in)");
+  stats->add_option("--window-seconds", o.window_s, "measure consecutive pieces of this length (default: whole clips)");
   stats->add_option("--report", o.report, "JSON report (per emotion and per clip)");
 
   CLI11_PARSE(app, argc, argv);
