@@ -22,6 +22,7 @@ int main(int argc, char** argv) {
   CLI::App app{"Generate full-body co-speech motion from speech and an emotion"};
   std::string model, audio, out, report, device = "cpu", precision = "fp32", betas_from, method;
   sh::generate::GenerateOptions g;
+  double emotion_guidance = 0;
   int nfe = 1, threads = 2;
   long long seed = 0;
   app.add_option("--model", model, "a train-gen run folder")->required();
@@ -29,6 +30,9 @@ int main(int argc, char** argv) {
   app.add_option("--emotion", g.emotion, "neutral, happiness, anger, sadness, contempt, surprise, fear, disgust");
   app.add_option("--speaker", g.speaker, "BEAT2 speaker id 1-30 (-1: unknown)");
   app.add_option("--cfg", g.cfg, "guidance scale (default 1.8)");
+  app.add_option("--emotion-guidance", emotion_guidance,
+                 "steer by the emotion label against the speech's own emotion: u + g (u - u_unknown-emotion); "
+                 "default 1 for a model with the affective condition (one more network branch per step), 0 off");
   app.add_option("--seam-blend", g.seam_blend_tokens,
                  "new tokens after each window's seed cross-faded from the seed's last token (0: none; default 2)");
   app.add_option("--nfe", nfe, "network evaluations per window: 1 = one step; N > 1 = N MeanFlow steps");
@@ -43,6 +47,7 @@ int main(int argc, char** argv) {
   app.add_option("--out", out, "BEAT2 npz to write")->required();
   app.add_option("--report", report, "JSON report");
   CLI11_PARSE(app, argc, argv);
+  if (app.count("--emotion-guidance")) g.emotion_guidance = emotion_guidance;
   return sh::run_tool("socialhumanoid-generate", [&] {
     sh::init_process(threads);
     g.seed = static_cast<uint64_t>(seed);
@@ -72,7 +77,7 @@ int main(int argc, char** argv) {
       sh::Report rep("generate");
       rep.inputs()["model"] = model;
       rep.inputs()["audio"] = audio;
-      rep.config() = {{"emotion", g.emotion}, {"speaker", g.speaker}, {"cfg", g.cfg}, {"method", g.method},
+      rep.config() = {{"emotion", g.emotion}, {"speaker", g.speaker}, {"cfg", g.cfg}, {"emotion_guidance", g.emotion_guidance ? nlohmann::json(*g.emotion_guidance) : nlohmann::json("default")}, {"method", g.method},
                       {"steps", g.steps},     {"seed", g.seed},       {"threads", threads},
                       {"seam_blend_tokens", g.seam_blend_tokens}};
       rep.outputs()["motion"] = out;

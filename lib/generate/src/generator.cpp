@@ -132,6 +132,9 @@ void Generator::check(const GenerateOptions& o) const {
   }
   if (o.lookahead_frames < 0) throw Error("--lookahead", "must be >= 0");
   if (o.seam_blend_tokens < 0) throw Error("--seam-blend", "must be >= 0");
+  if (o.emotion_guidance && *o.emotion_guidance != 0 && !impl_->model.config.affect_condition) {
+    throw Error("--emotion-guidance", "this model was trained without the affective condition: nothing to steer by");
+  }
 }
 
 struct Stream::State {
@@ -213,6 +216,7 @@ struct Stream::State {
     so.cfg = o.cfg;
     so.t_min = o.t_min;
     so.t_max = o.t_max;
+    so.emotion_guidance = o.emotion_guidance ? *o.emotion_guidance : c.affect_condition ? kDefaultEmotionGuidance : 0.0;
     nn::SampleStats ss;
     nn::Denoiser net = g->model.net;  // a handle: the module is shared, sampling does not change it
     torch::Tensor z0 = nn::sample(net, c, noise, seed, cond, so, &ss).to(torch::kCPU, torch::kFloat32).contiguous();

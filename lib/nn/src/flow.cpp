@@ -250,26 +250,42 @@ LossResult plain_flow_loss(Denoiser& net, const DenoiserConfig& c, const FlowBat
 struct Field {
   explicit Field(Denoiser& n) : net(n) {}
   Denoiser& net;
-  torch::Tensor seed, guidance, cond_seq;  // for one forward (batch B or 2B with CFG)
+  // For one forward of batch branches x B: the condition first, then the null condition (classic
+  // CFG), then the condition with an unknown emotion (emotion guidance).
+  torch::Tensor seed, guidance, cond_seq;
   bool cfg_pair = false;
   double cfg = 1;
+  double emotion_guidance = 0;
   int64_t b = 0;
   int nfe = 0;
+
+  int branches() const { return 1 + (cfg_pair ? 1 : 0) + (emotion_guidance != 0 ? 1 : 0); }
 
   // u(z, t, r), guided.
   torch::Tensor operator()(const torch::Tensor& z, double t, double r) {
     ++nfe;
     const auto o = z.options();
-    if (!cfg_pair) {
+    const int k = branches();
+    if (k == 1) {
       return net->forward_encoded(z, torch::full({b}, t, o), torch::full({b}, r, o), guidance, seed, cond_seq).u;
     }
-    auto u = net->forward_encoded(torch::cat({z, z}), torch::full({2 * b}, t, o), torch::full({2 * b}, r, o), guidance,
-                                  seed, cond_seq)
+    auto u = net->forward_encoded(torch::cat(std::vector<torch::Tensor>(static_cast<size_t>(k), z)),
+                                  torch::full({k * b}, t, o), torch::full({k * b}, r, o), guidance, seed, cond_seq)
                  .u;
-    auto uc = u.narrow(0, 0, b), un = u.narrow(0, b, b);
-    return un + cfg * (uc - un);
+    auto uc = u.narrow(0, 0, b);
+    auto out = uc;
+    if (cfg_pair) {
+      auto un = u.narrow(0, b, b);
+      out = un + cfg * (uc - un);
+    }
+    if (emotion_guidance != 0) out = out + emotion_guidance * (uc - u.narrow(0, (k - 1) * b, b));
+    return out;
   }
 };
+
+torch::Tensor repeat_rows(const torch::Tensor& x, int k) {
+  return x.defined() && x.numel() ? torch::cat(std::vector<torch::Tensor>(static_cast<size_t>(k), x)) : x;
+}
 
 struct ArkodeData {
   std::function<torch::Tensor(const torch::Tensor&, double)>* f;
@@ -384,21 +400,26 @@ static torch::Tensor sample_inference(Denoiser& net, const DenoiserConfig& c, co
   Field f(net);
   f.b = B;
   f.cfg = o.cfg;
-  auto cond_seq = net->encode_condition(cond);
-  if (c.objective == "imf") {
-    f.guidance = guidance_rows(torch::full({B}, o.cfg, to), torch::full({B}, o.t_min, to), torch::full({B}, o.t_max, to));
-    f.seed = seed;
-    f.cond_seq = cond_seq;
-  } else if (o.cfg != 1.0) {
-    f.cfg_pair = true;
-    f.guidance = no_guidance(2 * B, to);
-    f.seed = seed.defined() && seed.numel() ? torch::cat({seed, seed}) : seed;
-    f.cond_seq = torch::cat({cond_seq, net->null_condition(B)});
-  } else {
-    f.guidance = no_guidance(B, to);
-    f.seed = seed;
-    f.cond_seq = cond_seq;
+  f.emotion_guidance = o.emotion_guidance;
+  if (o.emotion_guidance != 0 && !c.affect_condition) {
+    throw std::invalid_argument("emotion guidance needs a model trained with the affective condition");
   }
+  std::vector<torch::Tensor> seqs{net->encode_condition(cond)};
+  if (c.objective != "imf" && o.cfg != 1.0) {
+    f.cfg_pair = true;
+    seqs.push_back(net->null_condition(B));
+  }
+  if (o.emotion_guidance != 0) {
+    Condition unknown = cond;
+    unknown.emotion = torch::Tensor();  // undefined: all unknown
+    seqs.push_back(net->encode_condition(unknown));
+  }
+  const int k = f.branches();
+  f.guidance = c.objective == "imf" ? guidance_rows(torch::full({k * B}, o.cfg, to), torch::full({k * B}, o.t_min, to),
+                                                    torch::full({k * B}, o.t_max, to))
+                                    : no_guidance(k * B, to);
+  f.seed = repeat_rows(seed, k);
+  f.cond_seq = k == 1 ? seqs[0] : torch::cat(seqs);
   const int n = std::max(1, o.steps);
   z = noise;
   if (o.method == "onestep") {

@@ -531,6 +531,43 @@ TEST(Samplers, OneStepIsNoiseMinusU) {
             1e-5);
 }
 
+TEST(Samplers, EmotionGuidanceExtrapolatesFromTheUnknownEmotion) {
+  // One step, imf (the guidance is an input) and flow (classic CFG pair): with emotion guidance
+  // g the step is the plain step's u plus g (u - u with the emotion unknown), speech kept.
+  for (const std::string objective : {"imf", "flow"}) {
+    torch::manual_seed(9);
+    const DenoiserConfig c = tiny({{"objective", objective}});
+    Denoiser net(c);
+    auto in = inputs(c, 2, 10);
+    ASSERT_TRUE(in.cond.emotion.defined());
+    SampleOptions plain, guided;
+    guided.emotion_guidance = 2.0;
+    SampleStats sp, sg;
+    const auto z_plain = sample(net, c, in.z, in.seed, in.cond, plain, &sp);
+    const auto z_guided = sample(net, c, in.z, in.seed, in.cond, guided, &sg);
+    Condition unknown = in.cond;
+    unknown.emotion = torch::Tensor();
+    const auto z_unknown = sample(net, c, in.z, in.seed, unknown, plain);
+    // z = eps - u: the guided result is z_plain - g (u_c - u_unknown). For imf (one forward)
+    // z_plain - z_unknown = -(u_c - u_unknown); with classic CFG (null branch shared) it is
+    // -cfg (u_c - u_unknown).
+    const double per = objective == "imf" ? 1.0 : plain.cfg;
+    const auto want = z_plain + (2.0 / per) * (z_plain - z_unknown);
+    const auto fresh = [&](const torch::Tensor& z) { return z.narrow(2, c.seed_tokens, c.tokens - c.seed_tokens); };
+    EXPECT_LT(max_diff(fresh(z_guided), fresh(want)), 1e-4) << objective;
+    EXPECT_GT(max_diff(fresh(z_guided), fresh(z_plain)), 1e-4) << objective;
+    EXPECT_EQ(sg.nfe, sp.nfe) << "one batched forward per step";
+    // An unknown emotion asked: nothing to steer by, the plain step.
+    EXPECT_LT(max_diff(fresh(sample(net, c, in.z, in.seed, unknown, guided)), fresh(z_unknown)), 1e-5) << objective;
+  }
+  const DenoiserConfig no_affect = tiny({{"affect_condition", false}});
+  Denoiser net(no_affect);
+  auto in = inputs(no_affect, 1, 11);
+  SampleOptions guided;
+  guided.emotion_guidance = 1.0;
+  EXPECT_THROW(sample(net, no_affect, in.z, in.seed, in.cond, guided), std::invalid_argument);
+}
+
 TEST(Samplers, ArkodeIntegratesALinearFieldExactly) {
   // dz/dt = a z from t = 1 to 0: z(0) = z(1) exp(-a), per element rates a.
   auto z1 = torch::randn({2, 3, 4, 5}, torch::kFloat);

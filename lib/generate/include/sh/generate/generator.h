@@ -22,6 +22,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -31,11 +32,19 @@
 
 namespace sh::generate {
 
+// On models/demo this makes one sentence's motion follow each of the 8 emotion labels
+// (docs/generation.md, "Emotion guidance").
+inline constexpr double kDefaultEmotionGuidance = 1.0;
+
 struct GenerateOptions {
   std::string emotion = "neutral";  // a BEAT2 emotion name, or "unknown"
   int speaker = -1;                 // BEAT2 speaker id (1-30), -1 unknown
   double cfg = 1.8;                 // guidance scale (the paper's 1.8)
   double t_min = 0.0, t_max = 1.0;  // guidance interval (an imf model takes it as input)
+  // Emotion guidance (nn::SampleOptions): the label steers against the emotion the speech itself
+  // implies. Unset: kDefaultEmotionGuidance for a model trained with the affective condition, 0
+  // for one without (an explicit non-zero value is refused for such a model).
+  std::optional<double> emotion_guidance;
   std::string method = "onestep";   // onestep | meanflow_steps | shortcut | euler | arkode (flow.h)
   int steps = 1;                    // for the multi-step methods
   uint64_t seed = 0;

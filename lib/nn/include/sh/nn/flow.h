@@ -90,6 +90,12 @@ struct SampleOptions {
   // (cfg 1: no null branch).
   double cfg = 1.8;
   double t_min = 0, t_max = 1;
+  // Emotion guidance: u + g (u - u_unknown), u_unknown the same step with the emotion label
+  // replaced by the unknown one (trained by label dropout) and the speech kept, so that the
+  // label steers against the emotion the speech itself implies. 0: off (no extra forward);
+  // otherwise the step's forward runs at batch 2B (or 3B with classic CFG). Needs a model
+  // trained with the affective condition.
+  double emotion_guidance = 0;
   double rtol = 1e-3, atol = 1e-4;
 };
 
