@@ -318,6 +318,30 @@ TEST(Compositor, GridCellsTileTheFrameAndCarryLabels) {
   }
 }
 
+TEST(Compositor, GridColumnsLayEightCellsOutFourByTwo) {
+  const auto a = sh::testing::render::standing_clip(3);
+  const HumanFigure hf = make_human_figure(sh::body::standin_body(), HumanStyle::kSkeleton);
+  const RobotFigure rf = make_robot_figure(sh::robot::g1_model());
+  FrameOptions fo;
+  fo.width = 400;
+  fo.height = 200;
+  fo.grid_cols = 4;
+  std::vector<Cell> cells(8, Cell{"", &a, nullptr});
+  Compositor grid(hf, rf, cells, fo);
+  for (int i = 0; i < 8; ++i) {
+    const Viewport v = grid.cell_viewport(i);
+    EXPECT_EQ(v.x, (i % 4) * 100) << "cell " << i;
+    EXPECT_EQ(v.width, 100) << "cell " << i;
+    EXPECT_EQ(v.height, 100) << "cell " << i;
+  }
+  // Rows from the top: cells 0-3 above 4-7 (the viewport's y counts from the bottom or the top,
+  // either way the two rows differ).
+  EXPECT_NE(grid.cell_viewport(0).y, grid.cell_viewport(4).y);
+  EXPECT_EQ(grid.cell_viewport(0).y, grid.cell_viewport(3).y);
+  fo.grid_cols = 0;  // the default for 8 cells: 3 per row
+  EXPECT_EQ(Compositor(hf, rf, cells, fo).cell_viewport(3).x, 0);
+}
+
 TEST(Compositor, RejectsEmptyAndMismatchedCells) {
   const HumanFigure hf = make_human_figure(sh::body::standin_body());
   const RobotFigure rf = make_robot_figure(sh::robot::g1_model());

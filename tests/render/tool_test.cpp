@@ -77,6 +77,16 @@ TEST(RenderTool, PngFrameAndGridWithLabels) {
                        "--height", "120"});
   ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
   EXPECT_TRUE(fs::exists(in.dir / "grid.png"));
+  r = run_tool(kTool, {"--motion", in.motion.string(), "--motion", in.motion2.string(), "--grid", "2x1", "--style",
+                       "skeleton", "--out", (in.dir / "grid21.png").string(), "--width", "320", "--height", "120"});
+  ASSERT_EQ(r.exit_code, 0) << r.out << r.err;
+  r = run_tool(kTool, {"--motion", in.motion.string(), "--motion", in.motion2.string(), "--grid", "1x1", "--out",
+                       (in.dir / "bad.png").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("--grid: 1x1 holds 1 cells, not the 2 given"), std::string::npos) << r.err;
+  r = run_tool(kTool, {"--motion", in.motion.string(), "--grid", "four", "--out", (in.dir / "bad.png").string()});
+  EXPECT_NE(r.err.find("'four' is not COLSxROWS"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(in.dir / "bad.png"));
 }
 
 TEST(RenderTool, ExportsBvhGlbAndCsv) {

@@ -53,9 +53,23 @@ struct VideoOpts {
   std::string audio, out, report, body, robot_model = "g1", robot_meshes, view = "front", style = "mesh";
   int width = 1280, height = 720, crf = 20;
   double fps = 30.0, time = 0.0, duration = 0.0;
-  std::string preset = "veryfast";
+  std::string preset = "veryfast", grid;
   bool no_shadows = false, no_floor = false, no_time_code = false, flat_hand_mean = false;
 };
+
+// "--grid COLSxROWS" for `cells` cells: the columns (0 when not given).
+int parse_grid(const std::string& grid, size_t cells) {
+  if (grid.empty()) return 0;
+  int cols = 0, rows = 0;
+  char x = 0, extra = 0;
+  if (std::sscanf(grid.c_str(), "%d%c%d%c", &cols, &x, &rows, &extra) != 3 || (x != 'x' && x != 'X') || cols < 1 ||
+      rows < 1)
+    throw sh::Error("--grid", "'" + grid + "' is not COLSxROWS (e.g. 4x2)");
+  if (static_cast<size_t>(cols) * static_cast<size_t>(rows) < cells)
+    throw sh::Error("--grid", grid + " holds " + std::to_string(cols * rows) + " cells, not the " +
+                                  std::to_string(cells) + " given");
+  return cols;
+}
 
 int run_video(const VideoOpts& o) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -116,6 +130,7 @@ int run_video(const VideoOpts& o) {
   fo.floor = !o.no_floor;
   fo.time_code = !o.no_time_code;
   fo.max_duration_s = o.duration;
+  fo.grid_cols = parse_grid(o.grid, n);
   render::Compositor compositor(human, robot_fig, cells, fo);
 
   sh::Report report("render");
@@ -324,6 +339,7 @@ int main(int argc, char** argv) {
   app.add_option("--audio", o.audio, "speech WAV muxed into the video as AAC");
   app.add_option("--out", o.out, "output .mp4 (video) or .png (one frame at --time)");
   app.add_option("--time", o.time, "time of the frame for a .png output [s]")->capture_default_str();
+  app.add_option("--grid", o.grid, "cells as COLSxROWS, e.g. 4x2 (default: one row up to 4, then a square grid)");
   app.add_option("--duration", o.duration, "stop the video after this many seconds (0: the whole motion)");
   app.add_option("--width", o.width, "frame width (even)")->capture_default_str();
   app.add_option("--height", o.height, "frame height (even)")->capture_default_str();

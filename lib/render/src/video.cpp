@@ -118,7 +118,10 @@ Compositor::Compositor(const HumanFigure& human, const RobotFigure& robot, std::
   if (options.max_duration_s > 0) c.duration = std::min(c.duration, options.max_duration_s);
   c.frames = std::max(1, static_cast<int>(std::ceil(c.duration * options.fps - 1e-6)));
   const int n = static_cast<int>(c.cells.size());
-  c.cols = n <= 4 ? n : static_cast<int>(std::ceil(std::sqrt(double(n))));
+  if (options.grid_cols < 0) throw Error("grid", "cells per row must be > 0");
+  c.cols = options.grid_cols > 0 ? std::min(options.grid_cols, n)
+           : n <= 4              ? n
+                                 : static_cast<int>(std::ceil(std::sqrt(double(n))));
   c.rows = (n + c.cols - 1) / c.cols;
   c.renderer = std::make_unique<Renderer>(options.width, options.height);
   c.out.width = options.width;

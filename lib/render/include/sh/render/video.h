@@ -36,9 +36,11 @@ struct FrameOptions {
   double fps = 30.0;       // video rate (the time code and the frame count)
   double slot_spacing_m = 1.1;  // distance between the human and the robot in a cell
   double max_duration_s = 0;    // > 0: the video stops there (previews); 0: the longest cell
+  int grid_cols = 0;            // > 0: cells per row (rows as needed); 0: the default layout
 };
 
-// Lays the cells out in a grid (one row up to 4 cells, then rows of ceil(sqrt(n))), keeps a
+// Lays the cells out in a grid (grid_cols per row, or by default one row up to 4 cells, then rows
+// of ceil(sqrt(n))), keeps a
 // renderer and the per-figure state, renders frame k.
 class Compositor {
  public:
