@@ -9,7 +9,8 @@
 #
 #   experiments/affect-generation/real-speech.sh [WORK_DIR]   (default: out/affect-real-speech)
 #
-# MODEL (default models/demo) is the generator; SHARED the shared data folder (default ../shared).
+# MODEL (default models/demo) is the generator; SHARED the shared data folder (default ../shared);
+# GENERATE_OPTS adds generate options.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
@@ -33,7 +34,7 @@ for emotion in neutral anger sadness; do
   echo "{\"name\": \"generated, $emotion\", \"nfe\": 1}" > "$dir/meta.json"
   for id in "${ids[@]}"; do
     "$bin" generate --model "$model" --audio "$sample/$id.wav" --emotion "$emotion" --speaker 2 \
-      --out "$dir/$id.npz" --report "$dir/$id.json" > /dev/null
+      --out "$dir/$id.npz" --report "$dir/$id.json" ${GENERATE_OPTS:-} > /dev/null
   done
   preds+=(--pred "$dir")
 done
