@@ -8,7 +8,7 @@ sh_tool(JOB doctor SOURCES doctor/main.cpp DEPS sh::nn sh::core CLI11::CLI11)
 if(TARGET sh_generate AND TARGET sh_render)
   sh_tool(JOB demo SOURCES demo/main.cpp DEPS sh::generate sh::render sh::retarget sh::control sh::sim sh::robot sh::speech sh::synthetic
           sh::datasets sh::body sh::io sh::motion sh::core CLI11::CLI11)
-  # The shipped demo generator (weights only; experiments/tiny-generation/run.sh makes it).
+  # The shipped demo generator (weights only; experiments/affect-generation/run.sh makes it).
   target_compile_definitions(socialhumanoid-demo PRIVATE SH_DEMO_MODEL_DIR="${CMAKE_SOURCE_DIR}/models/demo")
 endif()
 if(TARGET sh_retarget AND EXISTS "${CMAKE_CURRENT_SOURCE_DIR}/retarget/main.cpp")

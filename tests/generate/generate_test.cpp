@@ -15,6 +15,8 @@
 #include "sh/body/forward.h"
 #include "sh/body/model.h"
 #include "sh/datasets/beat2.h"
+#include "sh/eval/benchmark.h"
+#include "sh/eval/emotion.h"
 #include "sh/generate/continuity.h"
 #include "sh/generate/generator.h"
 #include "sh/io/wav.h"
@@ -559,6 +561,48 @@ TEST(GenerateTool, OnAnAvx2CpuRefusesBf16ClearlyAndRunsInt8) {
   const auto features = rep["machine"]["cpu_features"].get<std::vector<std::string>>();
   EXPECT_EQ(std::count(features.begin(), features.end(), "AVX512F"), 0);
   EXPECT_EQ(rep["metrics"]["frames"].get<int64_t>(), int64_t(io::read_wav_16k(wav).samples.size()) * 30 / 16000);
+}
+
+// The shipped generator (models/demo) gives the asked emotion for the same speech: a held-out
+// sentence of the tiny corpus it was trained on (the first test clip, chosen before looking at
+// the results), generated with each of the 8 emotions, is named as asked by the motion-only
+// classifier trained on the corpus' train split in at least 6 of 8 cases (issue 19).
+TEST(ShippedModel, OneSentenceInTheEightEmotionsIsNamedAsAskedSixTimesOrMore) {
+  const fs::path root = sh::testing::temp_dir("shipped_model");
+  synthetic::CorpusOptions co;
+  co.out = root / "corpus";
+  co.profile = "tiny";
+  co.seed = 1;
+  synthetic::generate_corpus(co);
+  const datasets::Beat2Folder folder = datasets::scan_beat2(co.out);
+  const body::BodyModel& body = body::standin_body();
+  const eval::EmotionClassifier classifier = eval::train_emotion_classifier(folder, "train", body);
+  const datasets::ClipEntry* clip = nullptr;
+  for (const auto& c : folder.clips) {
+    if (c.split == "test") {
+      clip = &c;
+      break;
+    }
+  }
+  ASSERT_NE(clip, nullptr);
+  const std::vector<float> samples = io::read_wav_16k(clip->audio).samples;
+  const Generator generator = Generator::load(SH_DEMO_MODEL_DIR);
+  int right = 0;
+  for (int e = 0; e < motion::kNumEmotions; ++e) {
+    GenerateOptions o;
+    o.emotion = motion::emotion_name(e);
+    o.speaker = clip->name.speaker;
+    const auto decoded = motion::decode_frames(generate_clip(generator, samples, o).frames);
+    motion::Clip m;
+    m.poses = decoded.poses;
+    m.trans = decoded.trans;
+    m.betas = datasets::read_beat2_npz(clip->motion).betas;
+    const int named = classifier.predict(body, m);
+    right += named == e;
+    std::printf("  %s asked %-9s named %s\n", clip->id.c_str(), o.emotion.c_str(), motion::emotion_name(named));
+  }
+  std::printf("%s in the 8 emotions: %d of 8 named as asked\n", clip->id.c_str(), right);
+  EXPECT_GE(right, 6);
 }
 
 }  // namespace
