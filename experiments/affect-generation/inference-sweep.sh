@@ -36,17 +36,10 @@ while IFS='|' read -r name opts run; do
   dir="$work/pred/$name"
   preds+=(--pred "$dir")
   [ -f "$dir/done" ] && continue
-  mkdir -p "$dir"
   nfe=1
   [[ "$opts" =~ --nfe\ ([0-9]+) ]] && nfe="${BASH_REMATCH[1]}"
-  echo "{\"name\": \"$name\", \"nfe\": $nfe}" > "$dir/meta.json"
-  for id in "${ids[@]}"; do
-    IFS=_ read -r speaker _ _ sentence _ <<< "$id"
-    # shellcheck disable=SC2086  # opts is a list of options
-    "$bin" generate --model "$run" --audio "$work/corpus/wave16k/$id.wav" --emotion "$(emotion_of "$sentence")" \
-      --speaker "$speaker" --betas-from "$work/corpus/smplxflame_30/$id.npz" $opts --out "$dir/$id.npz" \
-      --report "$dir/$id.json" > /dev/null
-  done
+  # shellcheck disable=SC2086  # opts is a list of options
+  generate_clips "$dir" "$name" "$nfe" "$run" "$work/corpus" own $opts
   touch "$dir/done"
 done <<< "$VARIANTS"
 # The tokenizer alone: each held-out ground-truth clip encoded and decoded by the model's RVQ-VAE,

@@ -32,7 +32,7 @@ steps="${STEPS:-6000}"
 threads="${THREADS:-2}"
 export OMP_WAIT_POLICY=PASSIVE
 mkdir -p "$work"
-source "$here/../common.sh"  # emotion_of
+source "$here/../common.sh"  # emotion_of, generate_clips
 emotions=(neutral happiness anger sadness contempt surprise fear disgust)
 
 echo "== 1. corpus"
@@ -60,18 +60,10 @@ model="$work/gen-export"
 echo "== 4. the test clips, own emotion and each of the 8"
 mapfile -t ids < <(awk -F, '$2 == "test" { print $1 }' "$work/corpus/train_test_split.csv")
 generate_all() {  # folder name, emotion ("own": each clip's own)
-  local dir="$work/pred/$1" want="$2"
+  local dir="$work/pred/$1"
   [ -f "$dir/done" ] && return 0
-  mkdir -p "$dir"
-  echo "{\"name\": \"$1\", \"nfe\": 1}" > "$dir/meta.json"
-  for id in "${ids[@]}"; do
-    IFS=_ read -r speaker _ _ sentence _ <<< "$id"
-    local emotion="$want"
-    [ "$want" = own ] && emotion="$(emotion_of "$sentence")"
-    "$bin" generate --model "$model" --audio "$work/corpus/wave16k/$id.wav" --emotion "$emotion" \
-      --speaker "$speaker" --betas-from "$work/corpus/smplxflame_30/$id.npz" --out "$dir/$id.npz" \
-      --report "$dir/$id.json" ${GENERATE_OPTS:-} > /dev/null
-  done
+  # shellcheck disable=SC2086  # GENERATE_OPTS is a list of options
+  generate_clips "$dir" "$1" 1 "$model" "$work/corpus" "$2" ${GENERATE_OPTS:-}
   touch "$dir/done"
 }
 generate_all own own

@@ -31,19 +31,9 @@ fi
 
 # id,type lines of the split; the emotion and speaker come from the BEAT2 name (S_name_0_a_a).
 mapfile -t ids < <(awk -F, -v s="$split" '$2 == s { print $1 }' "$work/corpus/train_test_split.csv")
-source "$root/experiments/common.sh"  # emotion_of
+source "$root/experiments/common.sh"  # emotion_of, generate_clips
 generate_all() {  # folder name, emotion ("own" = each clip's own)
-  local dir="$work/pred/$1" want="$2"
-  mkdir -p "$dir"
-  echo "{\"name\": \"$1\", \"nfe\": 1}" > "$dir/meta.json"
-  for id in "${ids[@]}"; do
-    IFS=_ read -r speaker _ _ sentence _ <<< "$id"
-    local emotion="$want"
-    [ "$want" = own ] && emotion="$(emotion_of "$sentence")"
-    "$bin" generate --model "$model" --audio "$work/corpus/wave16k/$id.wav" --emotion "$emotion" \
-      --speaker "$speaker" --precision "${PRECISION:-fp32}" --betas-from "$work/corpus/smplxflame_30/$id.npz" --out "$dir/$id.npz" \
-      --report "$dir/$id.json" > /dev/null
-  done
+  generate_clips "$work/pred/$1" "$1" 1 "$model" "$work/corpus" "$2" --precision "${PRECISION:-fp32}"
 }
 generate_all "iMF 1-step (own emotion)" own
 for e in anger happiness sadness; do generate_all "iMF 1-step, all $e" "$e"; done
