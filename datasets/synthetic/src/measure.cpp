@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <initializer_list>
+#include <numeric>
 
 #include <Eigen/Geometry>
 
@@ -115,7 +115,7 @@ PoseRanges pose_ranges(const motion::RowMatrixXd& poses, double fps) {
 
 namespace {
 
-double mean_speed(const motion::RowMatrixXd& joints, std::initializer_list<int> group, double fps) {
+double mean_speed(const motion::RowMatrixXd& joints, const std::vector<int>& group, double fps) {
   double sum = 0;
   Eigen::Index n = 0;
   for (Eigen::Index t = 1; t < joints.rows(); ++t) {
@@ -139,13 +139,9 @@ MotionStats motion_stats(const motion::RowMatrixXd& joints, double fps) {
   s.head_speed = mean_speed(joints, {12, 15}, fps);
   s.shoulder_speed = mean_speed(joints, {13, 14, 16, 17}, fps);
   s.elbow_speed = mean_speed(joints, {18, 19}, fps);
-  {
-    double sum = 0;
-    for (Eigen::Index t = 1; t < joints.rows(); ++t) {
-      for (int j = 25; j < 55; ++j) sum += (joints.row(t).segment<3>(3 * j) - joints.row(t - 1).segment<3>(3 * j)).norm();
-    }
-    s.finger_speed = sum * fps / (30.0 * static_cast<double>(joints.rows() - 1));
-  }
+  std::vector<int> fingers(30);
+  std::iota(fingers.begin(), fingers.end(), 25);
+  s.finger_speed = mean_speed(joints, fingers, fps);
   const std::vector<double> left = joint_speed(joints, 20, fps), right = joint_speed(joints, 21, fps);
   std::vector<double> holds;
   int still = 0, run = 0;

@@ -247,6 +247,11 @@ LossResult plain_flow_loss(Denoiser& net, const DenoiserConfig& c, const FlowBat
 
 // ---- samplers
 
+// k copies of x stacked on the batch axis (an empty seed stays empty).
+torch::Tensor repeat_rows(const torch::Tensor& x, int k) {
+  return x.defined() && x.numel() ? torch::cat(std::vector<torch::Tensor>(static_cast<size_t>(k), x)) : x;
+}
+
 struct Field {
   explicit Field(Denoiser& n) : net(n) {}
   Denoiser& net;
@@ -269,8 +274,8 @@ struct Field {
     if (k == 1) {
       return net->forward_encoded(z, torch::full({b}, t, o), torch::full({b}, r, o), guidance, seed, cond_seq).u;
     }
-    auto u = net->forward_encoded(torch::cat(std::vector<torch::Tensor>(static_cast<size_t>(k), z)),
-                                  torch::full({k * b}, t, o), torch::full({k * b}, r, o), guidance, seed, cond_seq)
+    auto u = net->forward_encoded(repeat_rows(z, k), torch::full({k * b}, t, o), torch::full({k * b}, r, o), guidance,
+                                  seed, cond_seq)
                  .u;
     auto uc = u.narrow(0, 0, b);
     auto out = uc;
@@ -282,10 +287,6 @@ struct Field {
     return out;
   }
 };
-
-torch::Tensor repeat_rows(const torch::Tensor& x, int k) {
-  return x.defined() && x.numel() ? torch::cat(std::vector<torch::Tensor>(static_cast<size_t>(k), x)) : x;
-}
 
 struct ArkodeData {
   std::function<torch::Tensor(const torch::Tensor&, double)>* f;
